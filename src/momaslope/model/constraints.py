@@ -1,0 +1,52 @@
+"""Nonholonomic constraints of the platform, eqs. (3)–(5) of Liu & Li.
+
+Erratum: eq. (4) as printed gives A·S ≠ 0. The first (left-wheel) row of A is
+``[c_m, s_m, -d_m/2, -r_f, 0]``: the left wheel, at +d_m/2 on Y_m, rolls at v − ω·d_m/2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["constraint_matrix", "platform_null_space", "null_space", "null_space_dot"]
+
+
+def constraint_matrix(phi_m: float, *, wheel_radius: float, track: float) -> np.ndarray:
+    """A(ξ) (3×5) of eq. (4), corrected: A(ξ)·ξ̇ = 0 for ξ = [x_m, y_m, φ_m, φ_L, φ_R].
+
+    Rows: rolling of the left wheel, rolling of the right wheel, no side slip.
+    """
+    c, s = np.cos(phi_m), np.sin(phi_m)
+    half = track / 2.0
+    return np.array([[c, s, -half, -wheel_radius, 0.0],
+                     [c, s, half, 0.0, -wheel_radius],
+                     [s, -c, 0.0, 0.0, 0.0]])
+
+
+def platform_null_space(phi_m: float, *, wheel_radius: float, track: float) -> np.ndarray:
+    """S(ξ) (5×2) of eq. (4): ξ̇ = S(ξ)·[φ̇_L, φ̇_R]."""
+    c, s = np.cos(phi_m), np.sin(phi_m)
+    half_r = wheel_radius / 2.0
+    return np.array([[half_r * c, half_r * c],
+                     [half_r * s, half_r * s],
+                     [-wheel_radius / track, wheel_radius / track],
+                     [1.0, 0.0],
+                     [0.0, 1.0]])
+
+
+def null_space(phi_m: float, n_joints: int, *, wheel_radius: float, track: float) -> np.ndarray:
+    """S̄ ((n+5)×(n+2)) of eq. (5): ζ̇ = S̄·q̇, S̄ = blockdiag(S(ξ), I_n)."""
+    s_bar = np.zeros((n_joints + 5, n_joints + 2))
+    s_bar[:5, :2] = platform_null_space(phi_m, wheel_radius=wheel_radius, track=track)
+    s_bar[5:, 2:] = np.eye(n_joints)
+    return s_bar
+
+
+def null_space_dot(phi_m: float, phi_m_rate: float, n_joints: int, *, wheel_radius: float) -> np.ndarray:
+    """dS̄/dt ((n+5)×(n+2)): only the first two rows of S depend on φ_m."""
+    c, s = np.cos(phi_m), np.sin(phi_m)
+    half_r = wheel_radius / 2.0 * phi_m_rate
+    s_bar_dot = np.zeros((n_joints + 5, n_joints + 2))
+    s_bar_dot[0, :2] = -half_r * s
+    s_bar_dot[1, :2] = half_r * c
+    return s_bar_dot

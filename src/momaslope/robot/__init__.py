@@ -1,0 +1,7 @@
+"""Robot descriptions (platform + DH arm), TOML loading with validation, builtin robots."""
+
+from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
+from .loader import builtin_robots, load_robot, robot_from_dict
+
+__all__ = ["Arm", "DHLink", "Platform", "RigidBody", "RobotDescription", "Wheels",
+           "builtin_robots", "load_robot", "robot_from_dict"]

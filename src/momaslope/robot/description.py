@@ -1,0 +1,109 @@
+"""Robot descriptions: a differential-drive platform with a caster carrying a standard-DH arm.
+
+Plain frozen dataclasses; validation happens once, when a file is loaded (``momaslope.robot.loader``).
+Units are SI, angles in radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RigidBody", "Wheels", "Platform", "DHLink", "Arm", "RobotDescription"]
+
+
+@dataclass(frozen=True, eq=False)
+class RigidBody:
+    """Mass (kg), centre of mass (3,) in m and inertia (3×3) about the COM in kg·m², in the body's own frame."""
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Wheels:
+    """The two identical drive wheels (solid discs): mass (kg), inertia about the axle and about a diameter
+    (kg·m²), actuator torque limit (N·m, reported, never clipped)."""
+
+    mass: float
+    inertia_axle: float
+    inertia_diametral: float
+    torque_limit: float
+
+
+@dataclass(frozen=True, eq=False)
+class Platform:
+    """Differential-drive platform of Fig. 1 of Liu & Li.
+
+    Attributes
+    ----------
+    wheel_radius : r_f (m). O_m, the axle midpoint, sits at height r_f above the slope.
+    track : d_m, distance between the wheel centres (m).
+    body : chassis, COM and inertia in the platform frame m (origin O_m, X_m forward, Y_m along the axle
+        to the left wheel, Z_m normal to the slope).
+    wheels : the two drive wheels, centred at (0, ±d_m/2, 0) in frame m (left wheel at +d_m/2).
+    caster_offset : distance (m) of the massless caster's contact point behind O_m.
+    mount_forward, mount_height : l_G and h_m of eq. (1): the arm's DH frame 0 is frame m translated
+        by (l_G, 0, h_m).
+    """
+
+    wheel_radius: float
+    track: float
+    body: RigidBody
+    wheels: Wheels
+    caster_offset: float
+    mount_forward: float
+    mount_height: float
+
+
+@dataclass(frozen=True, eq=False)
+class DHLink:
+    """One standard-DH row: frame i = frame i−1 · Rz(q_i + theta_offset) · Tz(d) · Tx(a) · Rx(alpha).
+
+    ``body`` is given in DH frame i (the link frame at the far end of the link, as in Corke's toolbox).
+    Lengths in m, angles in rad, torque limit in N·m (reported, never clipped).
+    """
+
+    d: float
+    a: float
+    alpha: float
+    theta_offset: float
+    body: RigidBody
+    torque_limit: float
+
+
+@dataclass(frozen=True, eq=False)
+class Arm:
+    """An n-DOF serial arm of revolute joints; the end-effector frame is DH frame n."""
+
+    links: tuple[DHLink, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class RobotDescription:
+    """A nonholonomic mobile manipulator: platform + arm, with its name and where it came from."""
+
+    name: str
+    platform: Platform
+    arm: Arm
+    description: str = ""
+    source: str = ""
+
+    @property
+    def n_joints(self) -> int:
+        """n, the number of arm joints."""
+        return len(self.arm.links)
+
+    @property
+    def total_mass(self) -> float:
+        """Total mass in kg (body, two wheels, arm links)."""
+        return (self.platform.body.mass + 2.0 * self.platform.wheels.mass
+                + sum(link.body.mass for link in self.arm.links))
+
+    @property
+    def torque_limits(self) -> np.ndarray:
+        """Actuator limits (n+2,) in N·m ordered as τ = [τ_L, τ_R, τ_1..τ_n]."""
+        wheel = self.platform.wheels.torque_limit
+        return np.array([wheel, wheel] + [link.torque_limit for link in self.arm.links])

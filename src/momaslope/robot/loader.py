@@ -1,0 +1,207 @@
+"""Loading robot descriptions from TOML, with validation at the boundary.
+
+A file is parsed with :mod:`tomllib`, checked against a strict pydantic schema (unknown keys and wrong
+types are errors) and physical checks (finite positive masses, symmetric positive-definite inertias that
+satisfy the triangle inequality), then turned into :class:`~momaslope.robot.description.RobotDescription`.
+Every failure is a :class:`~momaslope.errors.RobotFileError` naming the file, the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from ..errors import RobotFileError
+from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
+
+__all__ = ["load_robot", "builtin_robots", "robot_from_dict"]
+
+_DATA = "momaslope.robot.data"
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegativeFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+Vector3 = Annotated[list[FiniteFloat], Field(min_length=3, max_length=3)]
+Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+def _check_inertia(matrix: list[list[float]]) -> list[list[float]]:
+    inertia = np.asarray(matrix, dtype=float)
+    scale = max(np.abs(inertia).max(), 1e-300)
+    if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-9 * scale):
+        raise ValueError("inertia must be a symmetric 3×3 matrix")
+    moments = np.linalg.eigvalsh(inertia)
+    if moments[0] <= 0:
+        raise ValueError(f"inertia must be positive definite (principal moments {moments.tolist()})")
+    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise ValueError(f"inertia violates the triangle inequality I1 + I2 >= I3 "
+                         f"(principal moments {moments.tolist()})")
+    return matrix
+
+
+class _BodySchema(_Strict):
+    mass_kg: PositiveFloat
+    com_m: Vector3
+    inertia_kgm2: Matrix3
+
+    _inertia = field_validator("inertia_kgm2")(_check_inertia)
+
+
+class _WheelsSchema(_Strict):
+    mass_kg: PositiveFloat
+    inertia_axle_kgm2: PositiveFloat
+    inertia_diametral_kgm2: PositiveFloat
+    torque_limit_nm: PositiveFloat
+
+
+class _PlatformSchema(_Strict):
+    wheel_radius_m: PositiveFloat
+    track_m: PositiveFloat
+    caster_offset_m: PositiveFloat
+    mount_forward_m: FiniteFloat
+    mount_height_m: FiniteFloat
+    body: _BodySchema
+    wheels: _WheelsSchema
+
+
+class _LinkSchema(_Strict):
+    d_m: FiniteFloat
+    a_m: FiniteFloat
+    alpha_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]
+    theta_offset_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
+    mass_kg: PositiveFloat
+    com_m: Vector3
+    inertia_kgm2: Matrix3
+    torque_limit_nm: PositiveFloat
+
+    _inertia = field_validator("inertia_kgm2")(_check_inertia)
+
+
+class _ArmSchema(_Strict):
+    links: Annotated[list[_LinkSchema], Field(min_length=1)]
+
+
+class _RobotSchema(_Strict):
+    schema_version: Annotated[int, Field(ge=1, le=1)] = 1
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    platform: _PlatformSchema
+    arm: _ArmSchema
+
+
+def _field_path(location: tuple) -> str:
+    path = ""
+    for part in location:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        else:
+            path += ("." if path else "") + str(part)
+    return path or "(top level)"
+
+
+def _describe(error: dict) -> str:
+    kind = error["type"]
+    if kind == "missing":
+        return "is required but missing"
+    if kind == "extra_forbidden":
+        return "is not a known key (check the spelling)"
+    message = error["msg"]
+    if message.startswith("Value error, "):
+        message = message[len("Value error, "):]
+    return f"{message}, got {error.get('input')!r}" if "input" in error and kind != "model_type" else message
+
+
+def _body(schema: _BodySchema | _LinkSchema) -> RigidBody:
+    return RigidBody(mass=float(schema.mass_kg), com=np.array(schema.com_m, dtype=float),
+                     inertia=np.array(schema.inertia_kgm2, dtype=float))
+
+
+def robot_from_dict(data: dict, *, source: str = "<dict>") -> RobotDescription:
+    """Validate a parsed robot document and build a :class:`RobotDescription`.
+
+    Raises
+    ------
+    RobotFileError
+        On the first invalid field, with a message ``"<source>: field '<path>' <what is allowed>"``.
+    """
+    try:
+        schema = _RobotSchema.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        raise RobotFileError(f"robot file {source}: field '{_field_path(first['loc'])}' "
+                             f"{_describe(first)}") from None
+    platform = schema.platform
+    links = tuple(
+        DHLink(d=link.d_m, a=link.a_m, alpha=math.radians(link.alpha_deg),
+               theta_offset=math.radians(link.theta_offset_deg), body=_body(link),
+               torque_limit=link.torque_limit_nm)
+        for link in schema.arm.links)
+    wheels = platform.wheels
+    if wheels.inertia_axle_kgm2 > 2 * wheels.inertia_diametral_kgm2 * (1 + 1e-9):
+        raise RobotFileError(f"robot file {source}: field 'platform.wheels.inertia_axle_kgm2' must not "
+                             f"exceed twice inertia_diametral_kgm2 (triangle inequality), "
+                             f"got {wheels.inertia_axle_kgm2!r}")
+    return RobotDescription(
+        name=schema.name, description=schema.description, source=source,
+        platform=Platform(
+            wheel_radius=platform.wheel_radius_m, track=platform.track_m,
+            caster_offset=platform.caster_offset_m, mount_forward=platform.mount_forward_m,
+            mount_height=platform.mount_height_m, body=_body(platform.body),
+            wheels=Wheels(mass=wheels.mass_kg, inertia_axle=wheels.inertia_axle_kgm2,
+                          inertia_diametral=wheels.inertia_diametral_kgm2,
+                          torque_limit=wheels.torque_limit_nm)),
+        arm=Arm(links=links))
+
+
+def builtin_robots() -> list[str]:
+    """Names of the robots shipped with the package."""
+    return sorted(entry.name.removesuffix(".toml") for entry in resources.files(_DATA).iterdir()
+                  if entry.name.endswith(".toml"))
+
+
+def load_robot(name_or_path: str | Path) -> RobotDescription:
+    """Load a builtin robot by name, or a robot TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : a name from :func:`builtin_robots` (e.g. ``"pioneer3dx-powercube4"``) or a path to a
+        ``.toml`` file.
+
+    Raises
+    ------
+    RobotFileError
+        Unknown name, unreadable file, malformed TOML or any invalid field.
+    """
+    text_name = str(name_or_path)
+    if text_name in builtin_robots():
+        resource = resources.files(_DATA) / f"{text_name}.toml"
+        return _parse(resource.read_text(encoding="utf-8"), source=f"builtin:{text_name}")
+    path = Path(name_or_path)
+    if not path.suffix == ".toml" and not path.exists():
+        raise RobotFileError(f"unknown robot '{text_name}': give a builtin name "
+                             f"({', '.join(builtin_robots())}) or a path to a .toml file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise RobotFileError(f"robot file {path}: cannot be read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise RobotFileError(f"robot file {path}: is not UTF-8 text") from None
+    return _parse(text, source=str(path))
+
+
+def _parse(text: str, *, source: str) -> RobotDescription:
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(f"robot file {source}: is not valid TOML ({exc})") from None
+    return robot_from_dict(data, source=source)
