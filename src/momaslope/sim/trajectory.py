@@ -1,0 +1,471 @@
+"""Feasible desired trajectories: a wheel-and-joint motion q_r(t) mapped through the kinematics (eqs. 1–5).
+
+Section 4 of Liu & Li tracks "a singularity free trajectory ... predefined, as shown in Fig. 4(a)" but does
+not give it. A task-space curve chosen freely need not be reachable by a nonholonomic platform, so here the
+reference is generated from a motion of the *actuated* coordinates q_r = [φ_L, φ_R, q_1..q_n](t):
+
+* the platform follows a forward-speed profile v(t) and a yaw-rate profile ω(t) (smooth, see
+  :class:`SmoothProfile`), so φ̇_R = (v + ω d_m/2)/r_f and φ̇_L = (v − ω d_m/2)/r_f;
+* the heading is closed form, φ_m(t) = φ_m0 + (r_f/d_m)(φ_R − φ_L) = φ_m0 + ∫₀ᵗ ω;
+* x_m, y_m integrate ẋ_m = (r_f/2)(φ̇_L + φ̇_R) cos φ_m, ẏ_m = (r_f/2)(φ̇_L + φ̇_R) sin φ_m by composite
+  16-point Gauss–Legendre quadrature, exact to round-off at *any* t (panels end at the profiles' knots,
+  where the integrand is less smooth), so ζ_r(t) satisfies the nonholonomic constraint A(ξ)ξ̇ = 0 of
+  eq. (3) exactly;
+* each arm joint moves as q_i(t) = q_i0 + A_i·e(t)·sin(2π f_i t + p_i) under a smooth envelope e(t).
+
+The task-space reference is then x_d = x(ζ_r) (eqs. 1, 2), ẋ_d = J(ζ_r)·q̇_r and ẍ_d = J·q̈_r + J̇·q̇_r (eq. 5).
+With every profile starting at zero, q̇_r(0) = q̈_r(0) = 0 and therefore ẋ_d(0) = ẍ_d(0) = 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.base import Reference
+from ..model.slope_model import SlopeModel
+
+__all__ = ["SmoothProfile", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory",
+           "TrajectorySamples", "paper_trajectory_parameters"]
+
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
+_MAX_PANEL_S = 0.25
+OVERRUN_S = 1.0
+"""Queries up to this many seconds past ``duration_s`` are still exact (e.g. a final integrator stage)."""
+
+
+# ------------------------------------------------------------------------------------------ profiles
+def _smoothstep(u: np.ndarray):
+    """Quintic smooth step σ(u) = 10u³ − 15u⁴ + 6u⁵ on [0, 1]: σ' = σ'' = 0 at both ends.
+
+    Returns σ, σ', σ'' and S(u) = ∫₀ᵘ σ = u⁶ − 3u⁵ + 5u⁴/2 (S(1) = 1/2).
+    """
+    u2 = u * u
+    u3 = u2 * u
+    value = u3 * (10.0 - 15.0 * u + 6.0 * u2)
+    rate = 30.0 * u2 * (1.0 - u) ** 2
+    rate2 = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u)
+    integral = u2 * u2 * (2.5 - 3.0 * u + u2)
+    return value, rate, rate2, integral
+
+
+def _float(value, name: str) -> float:
+    try:
+        converted = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(converted):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return converted
+
+
+def _float_tuple(values, name: str) -> tuple[float, ...]:
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a list of numbers, got {values!r}") from None
+    if array.ndim != 1:
+        raise ValueError(f"{name} must be a flat list of numbers, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must hold finite numbers, got {values!r}")
+    return tuple(float(v) for v in array)
+
+
+class SmoothProfile:
+    """A scalar signal through knots (t_k, v_k), joined by quintic smooth steps.
+
+    v(t) = v_k + (v_{k+1} − v_k)·σ((t − t_k)/(t_{k+1} − t_k)) on [t_k, t_{k+1}], constant v_0 before the
+    first knot and v_K after the last. The profile is C² with v̇ = v̈ = 0 at every knot, so equal
+    neighbouring values hold a level and a profile starting with v_0 = 0 starts from rest.
+
+    Parameters
+    ----------
+    times_s : (K,) strictly increasing knot times (s).
+    values : (K,) values at the knots (any unit).
+    name : field name used in error messages.
+
+    Raises
+    ------
+    ValueError
+        If the lists are empty, of different lengths, non-finite, or the times do not increase strictly.
+    """
+
+    def __init__(self, times_s: Sequence[float], values: Sequence[float], *, name: str = "profile"):
+        times = np.asarray(_float_tuple(times_s, f"{name} knot times"))
+        levels = np.asarray(_float_tuple(values, f"{name} values"))
+        if times.size == 0:
+            raise ValueError(f"{name} needs at least one knot")
+        if times.size != levels.size:
+            raise ValueError(f"{name}: {times.size} knot times but {levels.size} values")
+        if np.any(np.diff(times) <= 0.0):
+            raise ValueError(f"{name} knot times must increase strictly, got {times.tolist()}")
+        self.name = name
+        self.times_s = times
+        self.values = levels
+        widths = np.diff(times)
+        steps = np.diff(levels)
+        # Antiderivative P at the knots, P(t_0) = 0; each segment adds v_k h + Δ_k h S(1).
+        self._knot_integral = np.concatenate([[0.0], np.cumsum(levels[:-1] * widths + 0.5 * steps * widths)])
+        self._offset = 0.0
+        self._offset = float(self._antiderivative(np.array([0.0]))[0])
+
+    def __repr__(self) -> str:
+        return f"SmoothProfile({self.name!r}, times_s={self.times_s.tolist()}, values={self.values.tolist()})"
+
+    def _segments(self, t: np.ndarray):
+        times, levels = self.times_s, self.values
+        if times.size == 1:
+            zeros = np.zeros_like(t)
+            return np.zeros(t.shape, dtype=int), zeros, zeros + 1.0, zeros, True
+        index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
+        width = times[index + 1] - times[index]
+        u = np.clip((t - times[index]) / width, 0.0, 1.0)
+        return index, u, width, levels[index + 1] - levels[index], False
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(v, v̇, v̈) at times ``t`` (scalar or array; results have the shape of ``t``)."""
+        t = np.asarray(t, dtype=float)
+        index, u, width, step, constant = self._segments(t)
+        if constant:
+            return np.full(t.shape, self.values[0]), np.zeros(t.shape), np.zeros(t.shape)
+        value, rate, rate2, _ = _smoothstep(u)
+        return (self.values[index] + step * value, step * rate / width, step * rate2 / width**2)
+
+    def _antiderivative(self, t: np.ndarray) -> np.ndarray:
+        times, levels = self.times_s, self.values
+        if times.size == 1:
+            return levels[0] * (t - times[0]) - self._offset
+        before = t < times[0]
+        after = t > times[-1]
+        index, u, width, step, _ = self._segments(t)
+        _, _, _, integral = _smoothstep(u)
+        inside = self._knot_integral[index] + levels[index] * width * u + step * width * integral
+        result = np.where(before, levels[0] * (t - times[0]), inside)
+        result = np.where(after, self._knot_integral[-1] + levels[-1] * (t - times[-1]), result)
+        return result - self._offset
+
+    def integral(self, t) -> np.ndarray:
+        """∫₀ᵗ v(s) ds in closed form (shape of ``t``)."""
+        return self._antiderivative(np.asarray(t, dtype=float))
+
+
+# ---------------------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class TrajectoryParameters:
+    """A reference motion of the wheels and joints, as plain numbers (the ``[trajectory]`` scenario table).
+
+    Attributes
+    ----------
+    duration_s : length of the run (s), > 0.
+    initial_position_m : (x_m0, y_m0), the axle midpoint O_m in the slope frame S (m); +X_S is uphill.
+    initial_heading_deg : φ_m0 (deg), measured in the slope plane from +X_S (0 = facing uphill).
+    initial_joints_deg : (n,) q_i0, the arm's joint angles at t = 0 (deg); the wheel angles start at 0.
+    speed_knots_s, speed_mps : knots of the platform's forward speed v(t) = (r_f/2)(φ̇_L + φ̇_R) (s, m/s),
+        a :class:`SmoothProfile`.
+    yaw_rate_knots_s, yaw_rate_deg_s : knots of the yaw rate ω(t) = φ̇_m = (r_f/d_m)(φ̇_R − φ̇_L) (s, deg/s),
+        positive turning left (counter-clockwise seen from above the slope).
+    joint_amplitude_deg, joint_frequency_hz, joint_phase_deg : (n,) each: q_i(t) = q_i0 +
+        A_i·e(t)·sin(2π f_i t + p_i) (deg, Hz, deg).
+    joint_envelope_knots_s, joint_envelope : knots of the dimensionless envelope e(t) (s, 1), a
+        :class:`SmoothProfile`, typically ramping 0 → 1 (and back to 0 to stop).
+
+    Every profile whose first value is 0 starts from rest (q̇ = q̈ = 0 at t = 0); one whose last value is 0
+    before ``duration_s`` ends at rest. Ranges (speeds, rates, amplitudes) are checked by the scenario
+    loader; the constructor only rejects impossible shapes.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, if a list has the wrong length, a number is not finite, knot times do not increase
+        strictly, or ``duration_s`` ≤ 0.
+    """
+
+    duration_s: float
+    initial_position_m: tuple[float, ...]
+    initial_heading_deg: float
+    initial_joints_deg: tuple[float, ...]
+    speed_knots_s: tuple[float, ...]
+    speed_mps: tuple[float, ...]
+    yaw_rate_knots_s: tuple[float, ...]
+    yaw_rate_deg_s: tuple[float, ...]
+    joint_amplitude_deg: tuple[float, ...]
+    joint_frequency_hz: tuple[float, ...]
+    joint_phase_deg: tuple[float, ...]
+    joint_envelope_knots_s: tuple[float, ...]
+    joint_envelope: tuple[float, ...]
+
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.type == "float":
+                converted = _float(value, field.name)
+            else:
+                converted = _float_tuple(value, field.name)
+            object.__setattr__(self, field.name, converted)
+        if self.duration_s <= 0.0:
+            raise ValueError(f"duration_s must be > 0, got {self.duration_s!r}")
+        if len(self.initial_position_m) != 2:
+            raise ValueError(f"initial_position_m must hold 2 numbers (x_m, y_m), "
+                             f"got {len(self.initial_position_m)}")
+        n = len(self.initial_joints_deg)
+        if n == 0:
+            raise ValueError("initial_joints_deg must hold one angle per arm joint, got none")
+        for name in ("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"{name} must hold {n} numbers (one per arm joint, as initial_joints_deg), "
+                                 f"got {len(getattr(self, name))}")
+        for knots, values in (("speed_knots_s", "speed_mps"), ("yaw_rate_knots_s", "yaw_rate_deg_s"),
+                              ("joint_envelope_knots_s", "joint_envelope")):
+            SmoothProfile(getattr(self, knots), getattr(self, values), name=values)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of arm joints n."""
+        return len(self.initial_joints_deg)
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> TrajectoryParameters:
+        """Build from a mapping (e.g. a TOML table) with exactly the attribute names as keys.
+
+        Raises
+        ------
+        ValueError
+            Naming unknown or missing keys.
+        """
+        names = [field.name for field in dataclasses.fields(cls)]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise ValueError(f"unknown trajectory field(s) {', '.join(unknown)}; allowed: {', '.join(names)}")
+        missing = [name for name in names if name not in data]
+        if missing:
+            raise ValueError(f"missing trajectory field(s) {', '.join(missing)}")
+        return cls(**{name: data[name] for name in names})
+
+    def to_dict(self) -> dict:
+        """The parameters as a plain dict of floats and lists (TOML-writable)."""
+        return {name: (list(value) if isinstance(value, tuple) else value)
+                for name, value in dataclasses.asdict(self).items()}
+
+
+def paper_trajectory_parameters() -> TrajectoryParameters:
+    """The default reference of the paper scenario (section 4, Fig. 4(a), not given in the paper).
+
+    12 s on the 30° slope, from rest to rest: the platform starts facing uphill, accelerates to 0.15 m/s,
+    turns left at up to 8°/s (52° in all) while it climbs, and stops by t = 11 s; the arm starts with
+    the upper arm raised 30° and the forearm (the wrist-roll axis, the end-effector z axis) 30° below
+    slope-parallel, i.e. horizontal in B while facing uphill (θ = 90°), the wrist rolled 180° so that
+    ψ starts at 0; each joint oscillates ±15°–25° at 0.12–0.25 Hz under an envelope that ramps in over
+    the first 2 s and out over the last 1.5 s. The end-effector climbs from z = 0.78 m to 1.20 m.
+
+    Along it, for the builtin robot on 30° (sampled every 1 ms): cond(J) ≤ 59.1, θ ∈ [55.4°, 124.8°],
+    |φ| ≤ 70.1°, |ψ| ≤ 50.5° (bounds 100, [30°, 150°], 150° checked in ``tests/sim/test_trajectory.py``).
+    cond(J) cannot go much below ~43 for this robot anywhere: the wheel columns of J are small (r_f/2 m/rad).
+    """
+    return TrajectoryParameters(
+        duration_s=12.0,
+        initial_position_m=(0.0, 0.0),
+        initial_heading_deg=0.0,
+        initial_joints_deg=(0.0, 30.0, 30.0, 180.0),
+        speed_knots_s=(0.0, 2.5, 8.5, 11.0),
+        speed_mps=(0.0, 0.15, 0.15, 0.0),
+        yaw_rate_knots_s=(0.0, 2.0, 3.0, 8.0, 10.0),
+        yaw_rate_deg_s=(0.0, 0.0, 8.0, 8.0, 0.0),
+        joint_amplitude_deg=(20.0, 15.0, 20.0, 25.0),
+        joint_frequency_hz=(0.12, 0.2, 0.15, 0.25),
+        joint_phase_deg=(0.0, 90.0, 180.0, 0.0),
+        joint_envelope_knots_s=(0.0, 2.0, 10.5, 12.0),
+        joint_envelope=(0.0, 1.0, 1.0, 0.0),
+    )
+
+
+# -------------------------------------------------------------------------------- wheel-joint motion
+class WheelJointTrajectory:
+    """q_r(t) = [φ_L, φ_R, q_1..q_n](t) and the platform pose ξ_r(t) it produces, for any t in the run.
+
+    Parameters
+    ----------
+    parameters : the motion (:class:`TrajectoryParameters`).
+    wheel_radius, track : r_f and d_m (m) of the platform.
+    """
+
+    def __init__(self, parameters: TrajectoryParameters, *, wheel_radius: float, track: float):
+        if not (wheel_radius > 0.0 and track > 0.0):
+            raise ValueError(f"wheel_radius and track must be > 0, got {wheel_radius!r}, {track!r}")
+        self.parameters = parameters
+        self.wheel_radius = float(wheel_radius)
+        self.track = float(track)
+        self.duration_s = parameters.duration_s
+        self.n_joints = parameters.n_joints
+        self.speed = SmoothProfile(parameters.speed_knots_s, parameters.speed_mps, name="speed_mps")
+        self.yaw_rate = SmoothProfile(parameters.yaw_rate_knots_s, np.radians(parameters.yaw_rate_deg_s),
+                                      name="yaw_rate_deg_s")
+        self.envelope = SmoothProfile(parameters.joint_envelope_knots_s, parameters.joint_envelope,
+                                      name="joint_envelope")
+        self._position0 = np.asarray(parameters.initial_position_m)
+        self._heading0 = math.radians(parameters.initial_heading_deg)
+        self._joints0 = np.radians(parameters.initial_joints_deg)
+        self._amplitude = np.radians(parameters.joint_amplitude_deg)
+        self._angular_frequency = 2.0 * np.pi * np.asarray(parameters.joint_frequency_hz)
+        self._phase = np.radians(parameters.joint_phase_deg)
+        # Quadrature panels on [0, duration + overrun], breaking at every knot of v and ω.
+        end = self.duration_s + OVERRUN_S
+        knots = np.concatenate([self.speed.times_s, self.yaw_rate.times_s])
+        breaks = np.unique(np.concatenate([[0.0, end], knots[(knots > 0.0) & (knots < end)]]))
+        edges = [breaks[:1]]
+        for start, stop in zip(breaks[:-1], breaks[1:]):
+            count = max(1, math.ceil((stop - start) / _MAX_PANEL_S - 1e-9))
+            edges.append(np.linspace(start, stop, count + 1)[1:])
+        self._edges = np.concatenate(edges)
+        increments = self._quadrature(self._edges[:-1], self._edges[1:])
+        self._edge_position = self._position0 + np.vstack([np.zeros(2), np.cumsum(increments, axis=0)])
+
+    def __repr__(self) -> str:
+        return f"WheelJointTrajectory(duration_s={self.duration_s:g}, n_joints={self.n_joints})"
+
+    def heading(self, t) -> np.ndarray:
+        """φ_m(t) = φ_m0 + ∫₀ᵗ ω (rad), the closed form of φ_m0 + (r_f/d_m)(φ_R − φ_L)."""
+        return self._heading0 + self.yaw_rate.integral(t)
+
+    def _velocity_xy(self, t: np.ndarray) -> np.ndarray:
+        speed = self.speed.evaluate(t)[0]
+        heading = self.heading(t)
+        return np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1)
+
+    def _quadrature(self, start: np.ndarray, stop: np.ndarray) -> np.ndarray:
+        """∫ from ``start`` to ``stop`` of (ẋ_m, ẏ_m), 16-point Gauss–Legendre, (N, 2)."""
+        half = 0.5 * (stop - start)
+        nodes = (0.5 * (start + stop))[:, None] + half[:, None] * _GAUSS_NODES[None, :]
+        return half[:, None] * np.einsum("j,njk->nk", _GAUSS_WEIGHTS, self._velocity_xy(nodes))
+
+    def _check_times(self, t: np.ndarray) -> None:
+        if t.size and not (np.all(np.isfinite(t)) and t.min() >= 0.0 and t.max() <= self._edges[-1]):
+            raise ValueError(f"trajectory time must be in [0, {self.duration_s:g}] s "
+                             f"(up to {OVERRUN_S:g} s past the end), got {t.min()!r}..{t.max()!r}")
+
+    def position(self, t) -> np.ndarray:
+        """(x_m, y_m)(t) (m), shape ``t.shape + (2,)``: the integral of eq. (4)'s rolling kinematics."""
+        t = np.asarray(t, dtype=float)
+        flat = t.reshape(-1)
+        self._check_times(flat)
+        panel = np.clip(np.searchsorted(self._edges, flat, side="right") - 1, 0, self._edges.size - 2)
+        start = self._edges[panel]
+        position = self._edge_position[panel] + self._quadrature(start, flat)
+        return position.reshape(t.shape + (2,))
+
+    def state(self, t):
+        """(ζ_r, q̇_r, q̈_r) at times ``t``: shapes ``t.shape + (n+5,)``, ``+ (n+2,)``, ``+ (n+2,)``.
+
+        Wheels: φ_{R,L} = (∫v ± (d_m/2)∫ω)/r_f, starting at 0. Joints: q_i0 + A_i e(t) sin(2π f_i t + p_i).
+        """
+        t = np.asarray(t, dtype=float)
+        half_track = 0.5 * self.track
+        radius = self.wheel_radius
+        distance = self.speed.integral(t)
+        turned = self.yaw_rate.integral(t)
+        speed, speed_rate, _ = self.speed.evaluate(t)
+        yaw_rate, yaw_accel, _ = self.yaw_rate.evaluate(t)
+        wheels = np.stack([distance - half_track * turned, distance + half_track * turned], axis=-1) / radius
+        wheel_rates = np.stack([speed - half_track * yaw_rate, speed + half_track * yaw_rate], axis=-1) / radius
+        wheel_accels = np.stack([speed_rate - half_track * yaw_accel,
+                                 speed_rate + half_track * yaw_accel], axis=-1) / radius
+
+        envelope, envelope_rate, envelope_rate2 = (e[..., None] for e in self.envelope.evaluate(t))
+        omega = self._angular_frequency
+        angle = t[..., None] * omega + self._phase
+        sine, cosine = np.sin(angle), np.cos(angle)
+        joints = self._joints0 + self._amplitude * envelope * sine
+        joint_rates = self._amplitude * (envelope_rate * sine + envelope * omega * cosine)
+        joint_accels = self._amplitude * (envelope_rate2 * sine + 2.0 * envelope_rate * omega * cosine
+                                          - envelope * omega**2 * sine)
+
+        zeta = np.concatenate([self.position(t), (self._heading0 + turned)[..., None], wheels, joints], axis=-1)
+        qdot = np.concatenate([wheel_rates, joint_rates], axis=-1)
+        qddot = np.concatenate([wheel_accels, joint_accels], axis=-1)
+        return zeta, qdot, qddot
+
+
+# ---------------------------------------------------------------------------------------- task space
+@dataclass(frozen=True, eq=False)
+class TrajectorySamples:
+    """A trajectory sampled at ``time_s`` (N,), for plots and checks.
+
+    zeta (N, n+5), qdot and qddot (N, n+2): the wheel-joint reference; pose, velocity, acceleration (N, 6):
+    x_d, ẋ_d, ẍ_d in frame B (m, rad and their rates); jacobian_condition (N,): the 2-norm condition
+    number of J(ζ_r).
+    """
+
+    time_s: np.ndarray
+    zeta: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray
+    pose: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jacobian_condition: np.ndarray
+
+
+class TaskTrajectory:
+    """The desired end-effector motion x_d(t), ẋ_d(t), ẍ_d(t) of a wheel-joint reference (eqs. 1, 2, 5).
+
+    Parameters
+    ----------
+    model : the :class:`~momaslope.model.SlopeModel` whose kinematics map ζ_r to x_d.
+    motion : a :class:`WheelJointTrajectory` with ``motion.n_joints == model.n_joints``.
+
+    Raises
+    ------
+    ValueError
+        If the motion's number of joints differs from the arm's.
+    """
+
+    def __init__(self, model: SlopeModel, motion: WheelJointTrajectory):
+        if motion.n_joints != model.n_joints:
+            raise ValueError(f"the trajectory moves {motion.n_joints} arm joints but the robot "
+                             f"{model.robot.name!r} has {model.n_joints}")
+        self.model = model
+        self.motion = motion
+        self.duration_s = motion.duration_s
+
+    @classmethod
+    def from_parameters(cls, model: SlopeModel, parameters: TrajectoryParameters) -> TaskTrajectory:
+        """Build from plain parameters, using the model's wheel radius and track."""
+        platform = model.robot.platform
+        return cls(model, WheelJointTrajectory(parameters, wheel_radius=platform.wheel_radius,
+                                               track=platform.track))
+
+    def __repr__(self) -> str:
+        return f"TaskTrajectory({self.model!r}, duration_s={self.duration_s:g})"
+
+    def joint_state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ζ_r (n+5,), q̇_r (n+2,), q̈_r (n+2,)) at time ``t`` (s)."""
+        return self.motion.state(float(t))
+
+    def _task(self, zeta, qdot, qddot):
+        jacobian = self.model.jacobian(zeta)
+        velocity = jacobian @ qdot
+        acceleration = jacobian @ qddot + self.model.jacobian_dot(zeta, qdot) @ qdot
+        return self.model.pose(zeta), velocity, acceleration, jacobian
+
+    def reference(self, t: float) -> Reference:
+        """x_d = x(ζ_r), ẋ_d = J·q̇_r, ẍ_d = J·q̈_r + J̇·q̇_r at time ``t`` (s), each (6,) in frame B."""
+        pose, velocity, acceleration, _ = self._task(*self.joint_state(t))
+        return Reference(pose=pose, velocity=velocity, acceleration=acceleration)
+
+    def sample(self, times) -> TrajectorySamples:
+        """The reference and the wheel-joint motion at each of ``times`` (s), see :class:`TrajectorySamples`."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        if times.ndim != 1:
+            raise ValueError(f"times must be a 1-D array, got shape {times.shape}")
+        zeta, qdot, qddot = self.motion.state(times)
+        task = np.zeros((4, times.size, 6))
+        condition = np.zeros(times.size)
+        for k in range(times.size):
+            pose, velocity, acceleration, jacobian = self._task(zeta[k], qdot[k], qddot[k])
+            task[:3, k] = pose, velocity, acceleration
+            condition[k] = np.linalg.cond(jacobian)
+        return TrajectorySamples(time_s=times, zeta=zeta, qdot=qdot, qddot=qddot, pose=task[0],
+                                 velocity=task[1], acceleration=task[2], jacobian_condition=condition)
