@@ -1,0 +1,147 @@
+"""Invariant checks of an integrated model (eqs. 1–9), as run by ``momaslope check-model``.
+
+Each check compares the model with an independent route: the paper's NumPy DH chain, central finite
+differences, the skew-symmetry of Ṁ − 2V, Remark 1, energy conservation under zero torque with a
+fixed-step RK4, and eq. (7) closed by the multipliers λ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import SlopeModel
+from ..model.kinematics import forward_kinematics, wrap_angle
+
+__all__ = ["CheckResult", "check_model"]
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One invariant: the measured value, the tolerance it must stay below, and whether it did."""
+
+    name: str
+    value: float
+    tolerance: float
+    passed: bool
+    detail: str = ""
+
+
+def _configuration(rng: np.random.Generator, model: SlopeModel) -> np.ndarray:
+    zeta = rng.uniform(-1.0, 1.0, model.n_zeta)
+    zeta[5:] = rng.uniform(-1.2, 1.2, model.n_joints)
+    return zeta
+
+
+def _relative(error: float, scale: float) -> float:
+    return float(error / max(scale, 1e-12))
+
+
+def _free_motion_drift(model: SlopeModel, zeta, qdot, *, duration_s: float, dt: float):
+    tau = np.zeros(model.n_q)
+
+    def derivative(state):
+        z, qd = state[:model.n_zeta], state[model.n_zeta:]
+        return np.concatenate([model.zeta_dot(z, qd), model.forward_dynamics(z, qd, tau)])
+
+    state = np.concatenate([zeta, qdot])
+    initial = sum(model.energy(zeta, model.zeta_dot(zeta, qdot)))
+    drift = residual = 0.0
+    for _ in range(int(round(duration_s / dt))):
+        k1 = derivative(state)
+        k2 = derivative(state + dt / 2 * k1)
+        k3 = derivative(state + dt / 2 * k2)
+        k4 = derivative(state + dt * k3)
+        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        z, qd = state[:model.n_zeta], state[model.n_zeta:]
+        zeta_dot = model.zeta_dot(z, qd)
+        drift = max(drift, abs(sum(model.energy(z, zeta_dot)) - initial))
+        residual = max(residual, float(np.abs(model.constraint_matrix(z) @ zeta_dot[:5]).max()))
+    return drift / max(abs(initial), 1e-12), residual
+
+
+def check_model(model: SlopeModel, *, seed: int = 0, samples: int = 5,
+                energy_duration_s: float = 2.0) -> list[CheckResult]:
+    """Run every invariant on ``samples`` random configurations drawn from ``seed``; return the results."""
+    rng = np.random.default_rng(seed)
+    h = 1e-6
+    worst = dict.fromkeys(["as", "fk", "jac", "jacdot", "meig", "skew", "msym", "mbar", "remark",
+                           "grav", "lambda"], 0.0)
+    worst["meig"] = np.inf
+    worst["mbar"] = np.inf
+    square_rows = list(range(model.n_q)) if model.n_q <= 6 else None
+    for _ in range(samples):
+        zeta, qdot = _configuration(rng, model), rng.normal(size=model.n_q)
+        zeta_dot = model.zeta_dot(zeta, qdot)
+        s_bar = model.null_space(zeta)
+        worst["as"] = max(worst["as"], np.abs(model.constraint_matrix(zeta) @ s_bar[:5]).max())
+        worst["fk"] = max(worst["fk"], np.abs(model.end_effector_transform(zeta)
+                                               - forward_kinematics(model.robot, zeta, model.slope)).max())
+        jac = model.jacobian(zeta)
+        jac_fd = np.column_stack([
+            np.concatenate([model.pose(zeta + h * s_bar[:, i])[:3] - model.pose(zeta - h * s_bar[:, i])[:3],
+                            wrap_angle(model.pose(zeta + h * s_bar[:, i])[3:]
+                                       - model.pose(zeta - h * s_bar[:, i])[3:])]) / (2 * h)
+            for i in range(model.n_q)])
+        worst["jac"] = max(worst["jac"], _relative(np.abs(jac - jac_fd).max(), np.abs(jac).max()))
+        jac_dot_fd = (model.jacobian(zeta + h * zeta_dot) - model.jacobian(zeta - h * zeta_dot)) / (2 * h)
+        worst["jacdot"] = max(worst["jacdot"], _relative(np.abs(model.jacobian_dot(zeta, qdot) - jac_dot_fd).max(),
+                                                         np.abs(jac_dot_fd).max()))
+        mass = model.mass_matrix(zeta)
+        worst["msym"] = max(worst["msym"], np.abs(mass - mass.T).max())
+        worst["meig"] = min(worst["meig"], np.linalg.eigvalsh(mass).min())
+        mass_dot = (model.mass_matrix(zeta + h * zeta_dot) - model.mass_matrix(zeta - h * zeta_dot)) / (2 * h)
+        skew = mass_dot - 2 * model.coriolis_matrix(zeta, zeta_dot)
+        worst["skew"] = max(worst["skew"], _relative(np.abs(skew + skew.T).max(), np.abs(mass_dot).max()))
+        if square_rows is not None:
+            task_mass, task_coriolis, _ = model.task_space(zeta, qdot, task_indices=square_rows)
+            worst["mbar"] = min(worst["mbar"], np.linalg.eigvalsh(task_mass).min())
+            task_mass_dot = (model.task_space(zeta + h * zeta_dot, qdot, task_indices=square_rows)[0]
+                             - model.task_space(zeta - h * zeta_dot, qdot, task_indices=square_rows)[0]) / (2 * h)
+            gamma = rng.normal(size=len(square_rows))
+            value = gamma @ (task_mass_dot - 2 * task_coriolis) @ gamma
+            scale = abs(gamma @ task_mass_dot @ gamma) + abs(gamma @ task_coriolis @ gamma)
+            worst["remark"] = max(worst["remark"], _relative(abs(value), scale))
+        gradient = np.array([(model.energy(zeta + h * e, 0 * e)[1] - model.energy(zeta - h * e, 0 * e)[1]) / (2 * h)
+                             for e in np.eye(model.n_zeta)])
+        gravity = model.gravity(zeta)
+        worst["grav"] = max(worst["grav"], _relative(np.abs(gravity - gradient).max(), np.abs(gravity).max()))
+        tau, f_ext = rng.normal(size=model.n_q) * 5, np.concatenate([rng.normal(size=3) * 20, np.zeros(3)])
+        qddot = model.forward_dynamics(zeta, qdot, tau, f_ext)
+        zeta_ddot = s_bar @ qddot + model.null_space_dot(zeta, qdot) @ qdot
+        lhs = mass @ zeta_ddot + model.coriolis_matrix(zeta, zeta_dot) @ zeta_dot + gravity
+        rhs = model.input_matrix @ tau + model.pose_gradient(zeta).T @ f_ext \
+            + model.constraint_force_matrix(zeta) @ model.constraint_forces(zeta, qdot, tau, f_ext)
+        worst["lambda"] = max(worst["lambda"], _relative(np.abs(lhs - rhs).max(), np.abs(lhs).max()))
+
+    zeta0 = _configuration(rng, model)
+    drift, residual = _free_motion_drift(model, zeta0, rng.normal(size=model.n_q) * 0.5,
+                                         duration_s=energy_duration_s, dt=5e-4)
+
+    def below(name, value, tolerance, detail=""):
+        return CheckResult(name, float(value), tolerance, bool(value <= tolerance), detail)
+
+    results = [
+        below("A·S = 0 (eq. 3, corrected eq. 4)", worst["as"], 1e-12),
+        below("Pinocchio pose = NumPy DH chain (eq. 1)", worst["fk"], 1e-10),
+        below("J vs central differences (eq. 5), rel.", worst["jac"], 1e-6),
+        below("J̇ vs central differences, rel.", worst["jacdot"], 1e-5),
+        below("M symmetric, max |M − Mᵀ|", worst["msym"], 0.0),
+        CheckResult("M positive definite, min eigenvalue", float(worst["meig"]), 0.0, bool(worst["meig"] > 0),
+                    "must be > 0"),
+        below("Ṁ − 2V skew-symmetric, rel.", worst["skew"], 1e-6),
+    ]
+    if square_rows is not None:
+        results += [
+            CheckResult("M̄ positive definite (Remark 1), min eig.", float(worst["mbar"]), 0.0,
+                        bool(worst["mbar"] > 0), "must be > 0"),
+            below("γᵀ(dM̄/dt − 2V̄)γ = 0 (Remark 1), rel.", worst["remark"], 1e-6),
+        ]
+    results += [
+        below("G = ∂U/∂ζ (central differences), rel.", worst["grav"], 1e-6),
+        below("eq. (7) closed by λ, rel. residual", worst["lambda"], 1e-9),
+        below(f"energy drift, τ = 0, {energy_duration_s:g} s RK4, rel.", drift, 1e-6),
+        below("constraint residual |A·ζ̇| along the run", residual, 1e-12),
+    ]
+    return results
