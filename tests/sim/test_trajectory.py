@@ -241,3 +241,16 @@ def test_paper_trajectory_climbs_turns_and_runs_from_rest_to_rest(paper, model30
     assert end.pose[2] - start.pose[2] > 0.2                           # the end-effector climbs
     zeta_end = paper.joint_state(12.0)[0]
     assert zeta_end[0] > 0.5 and np.degrees(zeta_end[2]) == pytest.approx(52.0)  # uphill, then turned left
+
+
+def test_repeated_queries_return_equal_independent_arrays(model30):
+    trajectory = TaskTrajectory.from_parameters(model30, simple_parameters())
+    first = trajectory.reference(1.25)
+    first.pose[:] = 99.0
+    trajectory.joint_state(1.25)[0][:] = 99.0
+    fresh = TaskTrajectory.from_parameters(model30, simple_parameters())
+    np.testing.assert_array_equal(trajectory.reference(1.25).pose, fresh.reference(1.25).pose)
+    np.testing.assert_array_equal(trajectory.joint_state(1.25)[0], fresh.joint_state(1.25)[0])
+    for t in np.linspace(0.0, 5.0, 30):  # many distinct times, then an old one again
+        trajectory.reference(t)
+    np.testing.assert_array_equal(trajectory.reference(1.25).acceleration, fresh.reference(1.25).acceleration)

@@ -10,15 +10,20 @@ reference is generated from a motion of the *actuated* coordinates q_r = [φ_L, 
 * x_m, y_m integrate ẋ_m = (r_f/2)(φ̇_L + φ̇_R) cos φ_m, ẏ_m = (r_f/2)(φ̇_L + φ̇_R) sin φ_m by composite
   16-point Gauss–Legendre quadrature, exact to round-off at *any* t (panels end at the profiles' knots,
   where the integrand is less smooth), so ζ_r(t) satisfies the nonholonomic constraint A(ξ)ξ̇ = 0 of
-  eq. (3) exactly;
+  eq. (3) exactly (to round-off);
 * each arm joint moves as q_i(t) = q_i0 + A_i·e(t)·sin(2π f_i t + p_i) under a smooth envelope e(t).
 
 The task-space reference is then x_d = x(ζ_r) (eqs. 1, 2), ẋ_d = J(ζ_r)·q̇_r and ẍ_d = J·q̈_r + J̇·q̇_r (eq. 5).
-With every profile starting at zero, q̇_r(0) = q̈_r(0) = 0 and therefore ẋ_d(0) = ẍ_d(0) = 0.
+With every profile starting at zero, q̇_r(0) = q̈_r(0) = 0 and therefore ẋ_d(0) = ẍ_d(0) = 0. The quintic
+smooth steps make q_r (and x_d) C³: ẍ_d is continuous, its derivative jumps at the knots.
+
+:class:`TaskTrajectory` is what the simulator and controllers use (``reference(t)``, ``joint_state(t)``;
+about 0.2 ms per new t); :meth:`TaskTrajectory.sample` evaluates many times at once for plots.
 """
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
@@ -34,6 +39,7 @@ __all__ = ["SmoothProfile", "TrajectoryParameters", "WheelJointTrajectory", "Tas
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
 _MAX_PANEL_S = 0.25
+_MEMO_SIZE = 8
 OVERRUN_S = 1.0
 """Queries up to this many seconds past ``duration_s`` are still exact (e.g. a final integrator stage)."""
 
@@ -106,51 +112,70 @@ class SmoothProfile:
         self.name = name
         self.times_s = times
         self.values = levels
-        widths = np.diff(times)
-        steps = np.diff(levels)
-        # Antiderivative P at the knots, P(t_0) = 0; each segment adds v_k h + Δ_k h S(1).
-        self._knot_integral = np.concatenate([[0.0], np.cumsum(levels[:-1] * widths + 0.5 * steps * widths)])
+        self._widths = np.diff(times)
+        self._steps = np.diff(levels)
+        # Antiderivative P at the knots with P(t_0) = 0: each segment adds v_k h_k + Δ_k h_k S(1).
+        self._knot_integral = np.concatenate([[0.0], np.cumsum(levels[:-1] * self._widths
+                                                               + 0.5 * self._steps * self._widths)])
+        # Plain-float copies for the scalar path (one query per integrator stage).
+        self._times_list = times.tolist()
+        self._lists = (self._widths.tolist(), self._steps.tolist(), levels.tolist(), self._knot_integral.tolist())
         self._offset = 0.0
-        self._offset = float(self._antiderivative(np.array([0.0]))[0])
+        self._offset = self._scalar(0.0)[0]
 
     def __repr__(self) -> str:
         return f"SmoothProfile({self.name!r}, times_s={self.times_s.tolist()}, values={self.values.tolist()})"
 
-    def _segments(self, t: np.ndarray):
+    def _scalar(self, t: float) -> tuple[float, float, float, float]:
+        """(∫₀ᵗ v, v, v̇, v̈) at one time, in plain floats."""
+        times = self._times_list
+        if len(times) == 1:
+            level = self._lists[2][0]
+            return level * (t - times[0]) - self._offset, level, 0.0, 0.0
+        widths, steps, levels, knot_integral = self._lists
+        index = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        width, step = widths[index], steps[index]
+        u = min(max((t - times[index]) / width, 0.0), 1.0)
+        u2 = u * u
+        value = levels[index] + step * u2 * u * (10.0 - 15.0 * u + 6.0 * u2)
+        rate = step * 30.0 * u2 * (1.0 - u) ** 2 / width
+        rate2 = step * 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / width**2
+        inside = knot_integral[index] + width * (levels[index] * u + step * u2 * u2 * (2.5 - 3.0 * u + u2))
+        overhang = t - min(max(t, times[0]), times[-1])  # beyond the ends v is constant
+        return inside + overhang * value - self._offset, value, rate, rate2
+
+    def _array(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(∫₀ᵗ v, v, v̇, v̈) at an array of times."""
         times, levels = self.times_s, self.values
         if times.size == 1:
-            zeros = np.zeros_like(t)
-            return np.zeros(t.shape, dtype=int), zeros, zeros + 1.0, zeros, True
-        index = np.clip(np.searchsorted(times, t, side="right") - 1, 0, times.size - 2)
-        width = times[index + 1] - times[index]
-        u = np.clip((t - times[index]) / width, 0.0, 1.0)
-        return index, u, width, levels[index + 1] - levels[index], False
+            zeros = np.zeros(t.shape)
+            return levels[0] * (t - times[0]) - self._offset, zeros + levels[0], zeros, zeros
+        index = np.minimum(np.maximum(np.searchsorted(times, t, side="right") - 1, 0), times.size - 2)
+        width, step = self._widths[index], self._steps[index]
+        u = np.minimum(np.maximum((t - times[index]) / width, 0.0), 1.0)
+        sigma, sigma_rate, sigma_rate2, sigma_integral = _smoothstep(u)
+        value = levels[index] + step * sigma
+        inside = self._knot_integral[index] + width * (levels[index] * u + step * sigma_integral)
+        overhang = t - np.minimum(np.maximum(t, times[0]), times[-1])
+        return (inside + overhang * value - self._offset, value, step * sigma_rate / width,
+                step * sigma_rate2 / width**2)
+
+    def _all(self, t):
+        if np.ndim(t) == 0:
+            return tuple(np.float64(x) for x in self._scalar(float(t)))
+        return self._array(np.asarray(t, dtype=float))
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(v, v̇, v̈) at times ``t`` (scalar or array; results have the shape of ``t``)."""
-        t = np.asarray(t, dtype=float)
-        index, u, width, step, constant = self._segments(t)
-        if constant:
-            return np.full(t.shape, self.values[0]), np.zeros(t.shape), np.zeros(t.shape)
-        value, rate, rate2, _ = _smoothstep(u)
-        return (self.values[index] + step * value, step * rate / width, step * rate2 / width**2)
-
-    def _antiderivative(self, t: np.ndarray) -> np.ndarray:
-        times, levels = self.times_s, self.values
-        if times.size == 1:
-            return levels[0] * (t - times[0]) - self._offset
-        before = t < times[0]
-        after = t > times[-1]
-        index, u, width, step, _ = self._segments(t)
-        _, _, _, integral = _smoothstep(u)
-        inside = self._knot_integral[index] + levels[index] * width * u + step * width * integral
-        result = np.where(before, levels[0] * (t - times[0]), inside)
-        result = np.where(after, self._knot_integral[-1] + levels[-1] * (t - times[-1]), result)
-        return result - self._offset
+        return self._all(t)[1:]
 
     def integral(self, t) -> np.ndarray:
         """∫₀ᵗ v(s) ds in closed form (shape of ``t``)."""
-        return self._antiderivative(np.asarray(t, dtype=float))
+        return self._all(t)[0]
+
+    def evaluate_with_integral(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(∫₀ᵗ v, v, v̇, v̈) in one pass."""
+        return self._all(t)
 
 
 # ---------------------------------------------------------------------------------------- parameters
@@ -311,6 +336,7 @@ class WheelJointTrajectory:
         self._amplitude = np.radians(parameters.joint_amplitude_deg)
         self._angular_frequency = 2.0 * np.pi * np.asarray(parameters.joint_frequency_hz)
         self._phase = np.radians(parameters.joint_phase_deg)
+        self._wheel_sides = np.array([-0.5, 0.5]) * self.track  # φ_L, φ_R: (∫v ∓ (d_m/2)∫ω)/r_f
         # Quadrature panels on [0, duration + overrun], breaking at every knot of v and ω.
         end = self.duration_s + OVERRUN_S
         knots = np.concatenate([self.speed.times_s, self.yaw_rate.times_s])
@@ -332,7 +358,7 @@ class WheelJointTrajectory:
 
     def _velocity_xy(self, t: np.ndarray) -> np.ndarray:
         speed = self.speed.evaluate(t)[0]
-        heading = self.heading(t)
+        heading = self._heading0 + self.yaw_rate.integral(t)
         return np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1)
 
     def _quadrature(self, start: np.ndarray, stop: np.ndarray) -> np.ndarray:
@@ -342,7 +368,7 @@ class WheelJointTrajectory:
         return half[:, None] * np.einsum("j,njk->nk", _GAUSS_WEIGHTS, self._velocity_xy(nodes))
 
     def _check_times(self, t: np.ndarray) -> None:
-        if t.size and not (np.all(np.isfinite(t)) and t.min() >= 0.0 and t.max() <= self._edges[-1]):
+        if t.size and not (t.min() >= 0.0 and t.max() <= self._edges[-1]):  # also False for NaN
             raise ValueError(f"trajectory time must be in [0, {self.duration_s:g}] s "
                              f"(up to {OVERRUN_S:g} s past the end), got {t.min()!r}..{t.max()!r}")
 
@@ -351,7 +377,7 @@ class WheelJointTrajectory:
         t = np.asarray(t, dtype=float)
         flat = t.reshape(-1)
         self._check_times(flat)
-        panel = np.clip(np.searchsorted(self._edges, flat, side="right") - 1, 0, self._edges.size - 2)
+        panel = np.minimum(np.searchsorted(self._edges, flat, side="right") - 1, self._edges.size - 2)
         start = self._edges[panel]
         position = self._edge_position[panel] + self._quadrature(start, flat)
         return position.reshape(t.shape + (2,))
@@ -362,18 +388,14 @@ class WheelJointTrajectory:
         Wheels: φ_{R,L} = (∫v ± (d_m/2)∫ω)/r_f, starting at 0. Joints: q_i0 + A_i e(t) sin(2π f_i t + p_i).
         """
         t = np.asarray(t, dtype=float)
-        half_track = 0.5 * self.track
-        radius = self.wheel_radius
-        distance = self.speed.integral(t)
-        turned = self.yaw_rate.integral(t)
-        speed, speed_rate, _ = self.speed.evaluate(t)
-        yaw_rate, yaw_accel, _ = self.yaw_rate.evaluate(t)
-        wheels = np.stack([distance - half_track * turned, distance + half_track * turned], axis=-1) / radius
-        wheel_rates = np.stack([speed - half_track * yaw_rate, speed + half_track * yaw_rate], axis=-1) / radius
-        wheel_accels = np.stack([speed_rate - half_track * yaw_accel,
-                                 speed_rate + half_track * yaw_accel], axis=-1) / radius
+        sides = self._wheel_sides
+        distance, speed, speed_rate, _ = (x[..., None] for x in self.speed.evaluate_with_integral(t))
+        turned, yaw_rate, yaw_accel, _ = (x[..., None] for x in self.yaw_rate.evaluate_with_integral(t))
+        wheels = (distance + sides * turned) / self.wheel_radius
+        wheel_rates = (speed + sides * yaw_rate) / self.wheel_radius
+        wheel_accels = (speed_rate + sides * yaw_accel) / self.wheel_radius
 
-        envelope, envelope_rate, envelope_rate2 = (e[..., None] for e in self.envelope.evaluate(t))
+        envelope, envelope_rate, envelope_rate2 = (x[..., None] for x in self.envelope.evaluate(t))
         omega = self._angular_frequency
         angle = t[..., None] * omega + self._phase
         sine, cosine = np.sin(angle), np.cos(angle)
@@ -382,7 +404,7 @@ class WheelJointTrajectory:
         joint_accels = self._amplitude * (envelope_rate2 * sine + 2.0 * envelope_rate * omega * cosine
                                           - envelope * omega**2 * sine)
 
-        zeta = np.concatenate([self.position(t), (self._heading0 + turned)[..., None], wheels, joints], axis=-1)
+        zeta = np.concatenate([self.position(t), self._heading0 + turned, wheels, joints], axis=-1)
         qdot = np.concatenate([wheel_rates, joint_rates], axis=-1)
         qddot = np.concatenate([wheel_accels, joint_accels], axis=-1)
         return zeta, qdot, qddot
@@ -429,6 +451,7 @@ class TaskTrajectory:
         self.model = model
         self.motion = motion
         self.duration_s = motion.duration_s
+        self._memo: dict[float, tuple[np.ndarray, ...]] = {}
 
     @classmethod
     def from_parameters(cls, model: SlopeModel, parameters: TrajectoryParameters) -> TaskTrajectory:
@@ -440,9 +463,24 @@ class TaskTrajectory:
     def __repr__(self) -> str:
         return f"TaskTrajectory({self.model!r}, duration_s={self.duration_s:g})"
 
+    def _recent(self, t: float) -> tuple[np.ndarray, ...]:
+        """(ζ_r, q̇_r, q̈_r, x_d, ẋ_d, ẍ_d) at ``t``, remembered for the last few distinct times.
+
+        A pure memo (the result depends on ``t`` only): an RK4 step asks twice for t + h/2, and its last
+        stage's time is the next step's first. Callers get copies.
+        """
+        entry = self._memo.get(t)
+        if entry is None:
+            zeta, qdot, qddot = self.motion.state(t)
+            entry = (zeta, qdot, qddot) + self._task(zeta, qdot, qddot)[:3]
+            if len(self._memo) >= _MEMO_SIZE:
+                del self._memo[next(iter(self._memo))]
+            self._memo[t] = entry
+        return entry
+
     def joint_state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(ζ_r (n+5,), q̇_r (n+2,), q̈_r (n+2,)) at time ``t`` (s)."""
-        return self.motion.state(float(t))
+        return tuple(x.copy() for x in self._recent(float(t))[:3])
 
     def _task(self, zeta, qdot, qddot):
         jacobian = self.model.jacobian(zeta)
@@ -452,8 +490,8 @@ class TaskTrajectory:
 
     def reference(self, t: float) -> Reference:
         """x_d = x(ζ_r), ẋ_d = J·q̇_r, ẍ_d = J·q̈_r + J̇·q̇_r at time ``t`` (s), each (6,) in frame B."""
-        pose, velocity, acceleration, _ = self._task(*self.joint_state(t))
-        return Reference(pose=pose, velocity=velocity, acceleration=acceleration)
+        pose, velocity, acceleration = self._recent(float(t))[3:]
+        return Reference(pose=pose.copy(), velocity=velocity.copy(), acceleration=acceleration.copy())
 
     def sample(self, times) -> TrajectorySamples:
         """The reference and the wheel-joint motion at each of ``times`` (s), see :class:`TrajectorySamples`."""
