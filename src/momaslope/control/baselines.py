@@ -1,0 +1,228 @@
+"""Baseline task-space controllers for comparison with the ANFC: PID, computed torque, sliding mode.
+
+All use the error system of eq. (11) of Liu & Li (γ = ė + Λe, Euler-angle errors wrapped) on the same
+controlled rows and follow :class:`~momaslope.control.base.Controller`. With S̄ᵀB = I every law is a
+task-space force τ̄ (m,) mapped to the actuators by τ = Jᵀτ̄, optionally minus JᵀF_ext when the external
+force is measured (``measured_force=True``), as in eq. (17).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..model import SlopeModel
+from .anfc import _check_dt, _diagonal, _real, _signum, _TaskSpaceController
+from .base import ControlOutput, Reference, advance
+
+__all__ = ["TaskSpacePID", "ComputedTorque", "SlidingMode", "scaled_robot"]
+
+
+class TaskSpacePID(_TaskSpaceController):
+    """Task-space PID: the ANFC law of eq. (17) of Liu & Li with ĝ ≡ 0.
+
+    ::
+
+        τ = Jᵀ·{−K_ε·sgn(γ) − K_P·γ − K_I·∫₀ᵗγ dt} − Jᵀ·F_ext,   γ = ė + Λe (eq. 11)
+
+    State: ∫γ (m,), rate γ. x and ẋ come from the kinematics only, as for the ANFC.
+
+    Parameters
+    ----------
+    model : kinematics provider (``pose``, ``jacobian``, ``n_q``, ``n_zeta``), e.g. a SlopeModel.
+    k_p, k_i, lam, k_eps, boundary_layer, measured_force, task_indices : as for
+        :class:`~momaslope.control.anfc.ANFC` (defaults: the paper's K_P = 100, K_I = 10, Λ = 2; K_ε = 0).
+
+    Notes
+    -----
+    Signals: ``x``, ``x_dot``, ``e``, ``e_dot`` (6,); ``gamma``, ``int_gamma`` (m,); ``tau`` (n+2,) and
+    its parts ``tau_sgn``, ``tau_p``, ``tau_i``, ``tau_force`` (n+2,), which sum to it.
+    """
+
+    name = "pid"
+
+    def __init__(self, model, *, k_p=100.0, k_i=10.0, lam=2.0, k_eps=0.0, boundary_layer=0.0,
+                 measured_force: bool = False, task_indices=None):
+        super().__init__(model, k_p=k_p, k_i=k_i, lam=lam, k_eps=k_eps, boundary_layer=boundary_layer,
+                         measured_force=measured_force, task_indices=task_indices)
+
+    def __repr__(self) -> str:
+        return f"TaskSpacePID(n_task={self.n_task}, measured_force={self.measured_force})"
+
+    def reset(self) -> None:
+        """∫γ ← 0."""
+        self._integral[:] = 0.0
+
+    def get_state(self) -> np.ndarray:
+        """∫γ (m,), a copy."""
+        return self._integral.copy()
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Set ∫γ (m,)."""
+        self._integral[:] = self._state_check(state, self.n_task)
+
+    def _compensation(self, zeta, qdot, errors):
+        return None
+
+    def evaluate(self, t: float, zeta: np.ndarray, qdot: np.ndarray, reference: Reference,
+                 f_ext: np.ndarray | None = None) -> ControlOutput:
+        """τ, the rate γ of ∫γ and the signals at time ``t`` (s); no side effects."""
+        zeta, qdot, x, x_dot, jac_full, errors = self._measure(zeta, qdot, reference)
+        return self._assemble(x, x_dot, jac_full, errors, self._integral.copy(), f_ext, errors.gamma.copy(),
+                              compensation=self._compensation(zeta, qdot, errors),
+                              compensation_name="g")
+
+    def compute(self, t: float, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, dt: float,
+                f_ext: np.ndarray | None = None) -> ControlOutput:
+        """:meth:`evaluate`, then ∫γ ← ∫γ + dt·γ (one explicit Euler step of ``dt`` s > 0)."""
+        _check_dt(dt)
+        output = self.evaluate(t, zeta, qdot, reference, f_ext)
+        advance(self, output, dt)
+        return output
+
+
+def scaled_robot(robot, mass_scale: float):
+    """A copy of ``robot`` with every body, wheel and link mass and inertia multiplied by ``mass_scale``.
+
+    Geometry (DH rows, COM positions, wheel radius, track) is unchanged, so the kinematics are identical.
+    Used to build a mismatched controller model; the description passed in is not modified.
+    """
+    def body(rigid):
+        return dataclasses.replace(rigid, mass=rigid.mass * mass_scale, inertia=rigid.inertia * mass_scale)
+
+    platform = robot.platform
+    wheels = dataclasses.replace(platform.wheels, mass=platform.wheels.mass * mass_scale,
+                                 inertia_axle=platform.wheels.inertia_axle * mass_scale,
+                                 inertia_diametral=platform.wheels.inertia_diametral * mass_scale)
+    platform = dataclasses.replace(platform, body=body(platform.body), wheels=wheels)
+    arm = dataclasses.replace(robot.arm, links=tuple(dataclasses.replace(link, body=body(link.body))
+                                                     for link in robot.arm.links))
+    return dataclasses.replace(robot, name=f"{robot.name} (masses x{mass_scale:g})", platform=platform, arm=arm)
+
+
+class ComputedTorque(TaskSpacePID):
+    """Task-space computed torque: the ANFC law of eq. (17) of Liu & Li with the model's g in place of ĝ.
+
+    ::
+
+        τ̄ = M̄·ẍ_γ + V̄·ẋ_γ + Ḡ − K_ε·sgn(γ) − K_P·γ − K_I·∫₀ᵗγ dt,   τ = Jᵀ·τ̄ − Jᵀ·F_ext
+
+    with ẋ_γ = ẋ_d − Λe, ẍ_γ = ẍ_d − Λė (eq. 11) and (M̄, V̄, Ḡ) of eq. (9) from
+    :meth:`~momaslope.model.SlopeModel.task_space` of a *controller model*: g = M̄ẍ_γ + V̄ẋ_γ + Ḡ is the
+    function the ANFC's NFS approximates (eq. 12). With the exact model the closed loop is
+    M̄γ̇ + V̄γ + K_Pγ + K_I∫γ = 0 (plus the unmeasured F_ext, if any).
+
+    Parameters
+    ----------
+    model : the plant's :class:`~momaslope.model.SlopeModel` (kinematics, ``robot`` and ``slope_deg``).
+    mass_scale : > 0. 1 uses ``model`` itself (exact model); otherwise the controller model is
+        ``SlopeModel(scaled_robot(model.robot, mass_scale), model.slope_deg)``, every mass and inertia
+        scaled. The plant model is not touched.
+    k_p, k_i, lam, k_eps, boundary_layer, measured_force, task_indices : as for :class:`TaskSpacePID`.
+
+    Notes
+    -----
+    Signals: those of :class:`TaskSpacePID` plus ``g`` (m,) the model's g and ``tau_g`` = Jᵀg (n+2,).
+    ``name`` is ``"computed_torque"``, or ``"computed_torque_mass<scale>"`` with a mismatched model.
+    """
+
+    name = "computed_torque"
+
+    def __init__(self, model, *, mass_scale: float = 1.0, k_p=100.0, k_i=10.0, lam=2.0, k_eps=0.0,
+                 boundary_layer=0.0, measured_force: bool = False, task_indices=None):
+        for attribute in ("robot", "slope_deg", "task_space"):
+            if not hasattr(model, attribute):
+                raise TypeError(f"ComputedTorque needs a SlopeModel (with robot, slope_deg, task_space), "
+                                f"got {type(model).__name__}")
+        mass_scale = _real(mass_scale, "mass_scale")
+        if mass_scale <= 0.0:
+            raise ValueError(f"mass_scale must be > 0, got {mass_scale!r}")
+        super().__init__(model, k_p=k_p, k_i=k_i, lam=lam, k_eps=k_eps, boundary_layer=boundary_layer,
+                         measured_force=measured_force, task_indices=task_indices)
+        self.mass_scale = mass_scale
+        if mass_scale == 1.0:
+            self.controller_model = model
+        else:
+            self.controller_model = SlopeModel(scaled_robot(model.robot, mass_scale), model.slope_deg)
+            self.name = f"computed_torque_mass{mass_scale:g}"
+
+    def __repr__(self) -> str:
+        return (f"ComputedTorque(n_task={self.n_task}, mass_scale={self.mass_scale:g}, "
+                f"measured_force={self.measured_force})")
+
+    def _compensation(self, zeta, qdot, errors):
+        """g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eq. (12) from the controller model."""
+        task_mass, task_coriolis, task_gravity = self.controller_model.task_space(
+            zeta, qdot, task_indices=self.task_indices)
+        return task_mass @ errors.x_gamma_ddot + task_coriolis @ errors.x_gamma_dot + task_gravity
+
+
+class SlidingMode(_TaskSpaceController):
+    """Model-free boundary-layer sliding-mode control on the sliding variable γ = ė + Λe of eq. (11).
+
+    ::
+
+        τ = Jᵀ·{−K_s·sat(γ/Φ) − K_P·γ} − Jᵀ·F_ext,   sat(y) = clip(y, −1, 1)
+
+    (Φ = 0: sat(γ/Φ) is sgn(γ)). The classical robust law (Slotine & Li, ch. 7) in the task space of
+    Liu & Li: the switching term dominates the bounded g of eq. (12) outside the layer |γ| ≤ Φ, inside
+    it the law is a high-gain proportional feedback (K_s/Φ + K_P), so γ stays O(Φ·|g|/K_s). Stateless.
+
+    Parameters
+    ----------
+    model : kinematics provider (``pose``, ``jacobian``, ``n_q``, ``n_zeta``), e.g. a SlopeModel.
+    k_s : switching gain K_s ≥ 0 (N, N·m per rad), scalar or (m,); default 20.
+    boundary_layer : Φ ≥ 0 (m/s, rad/s), scalar or (m,); default 0.1.
+    k_p : K_P > 0, scalar or (m,); default 100 (as the ANFC). lam : Λ > 0; default 2.
+    measured_force, task_indices : as for :class:`~momaslope.control.anfc.ANFC`.
+
+    Notes
+    -----
+    Signals: ``x``, ``x_dot``, ``e``, ``e_dot`` (6,); ``gamma`` (m,); ``tau`` (n+2,) and its parts
+    ``tau_s`` = −JᵀK_s sat(γ/Φ), ``tau_p`` = −JᵀK_Pγ, ``tau_force`` (n+2,), which sum to it.
+    """
+
+    name = "sliding_mode"
+    _use_integral = False
+
+    def __init__(self, model, *, k_s=20.0, boundary_layer=0.1, k_p=100.0, lam=2.0,
+                 measured_force: bool = False, task_indices=None):
+        super().__init__(model, k_p=k_p, k_i=0.0, lam=lam, k_eps=0.0, boundary_layer=boundary_layer,
+                         measured_force=measured_force, task_indices=task_indices)
+        self.k_s = _diagonal(k_s, "k_s", self.n_task, positive=False)
+
+    def __repr__(self) -> str:
+        return (f"SlidingMode(n_task={self.n_task}, k_s={self.k_s.tolist()}, "
+                f"boundary_layer={self.boundary_layer.tolist()}, measured_force={self.measured_force})")
+
+    def reset(self) -> None:
+        """Nothing to reset (stateless)."""
+
+    def get_state(self) -> np.ndarray:
+        """The empty state (0,)."""
+        return np.zeros(0)
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Accept only the empty state."""
+        self._state_check(state, 0)
+
+    def evaluate(self, t: float, zeta: np.ndarray, qdot: np.ndarray, reference: Reference,
+                 f_ext: np.ndarray | None = None) -> ControlOutput:
+        """τ and the signals at time ``t`` (s); the state rate is empty."""
+        zeta, qdot, x, x_dot, jac_full, errors = self._measure(zeta, qdot, reference)
+        jac_t = jac_full[self.task_indices].T
+        switching = self.k_s * _signum(errors.gamma, self.boundary_layer)
+        proportional = self.k_p * errors.gamma
+        force = self._force_term(jac_full, f_ext)
+        tau = jac_t @ (-switching - proportional) + force
+        signals = {"x": x, "x_dot": x_dot, "e": errors.e, "e_dot": errors.e_dot, "gamma": errors.gamma,
+                   "tau": tau, "tau_s": -(jac_t @ switching), "tau_p": -(jac_t @ proportional),
+                   "tau_force": force}
+        return ControlOutput(tau=tau, state_rate=np.zeros(0), signals=signals)
+
+    def compute(self, t: float, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, dt: float,
+                f_ext: np.ndarray | None = None) -> ControlOutput:
+        """Same as :meth:`evaluate` (no state to advance); ``dt`` must be > 0."""
+        _check_dt(dt)
+        return self.evaluate(t, zeta, qdot, reference, f_ext)
