@@ -125,6 +125,28 @@ def test_adapt_matches_reference(shape):
         assert np.any(nfs.widths == floor) and np.any(widths + 1e-3 < nfs.widths)
 
 
+def test_rates_into_out_buffer():
+    rng = np.random.default_rng(3)
+    nfs = NeuralFuzzySystem(*random_params(rng, 2, 5, 3))
+    chi, gamma, gains = rng.uniform(-1, 1, 3), rng.normal(size=2), (0.2, 0.1, 0.1)
+    g, expected = nfs.rates(chi, gamma, *gains, flat=True)
+    state_rate = np.full(2 + nfs.n_parameters, np.nan)     # e.g. [d/dt integral, d/dt theta]
+    g_out, rate = nfs.rates(chi, gamma, *gains, flat=True, out=state_rate[2:])
+    assert np.shares_memory(rate, state_rate)
+    np.testing.assert_array_equal(g_out, g)
+    np.testing.assert_array_equal(state_rate[2:], expected)
+    assert np.all(np.isnan(state_rate[:2]))
+    _, r_w, r_c, r_s = nfs.rates(chi, gamma, *gains, out=np.empty(nfs.n_parameters))
+    np.testing.assert_array_equal(np.concatenate([r_w.ravel(), r_c.ravel(), r_s.ravel()]),
+                                  expected)
+    readonly = np.empty(nfs.n_parameters)
+    readonly.flags.writeable = False
+    for bad in (np.empty(nfs.n_parameters + 1), np.empty(nfs.n_parameters, np.float32),
+                np.empty(2 * nfs.n_parameters)[::2], readonly, [0.0] * nfs.n_parameters):
+        with pytest.raises(ValueError, match="out must be a writeable C-contiguous float64"):
+            nfs.rates(chi, gamma, *gains, flat=True, out=bad)
+
+
 def test_adapt_is_euler_step_of_rates():
     rng = np.random.default_rng(4)
     nfs = NeuralFuzzySystem(*random_params(rng, 3, 9, 5))

@@ -26,7 +26,6 @@ _EXP_UNDERFLOW = -750.0
 __all__ = [
     "nfs_value",
     "nfs_scaled_gradients",
-    "nfs_project_width_rates",
     "nfs_adapt",
 ]
 
@@ -90,11 +89,14 @@ def nfs_value(chi, centers, inv_widths, weights, phi, g):
 
 @njit(cache=True, error_model="numpy")
 def nfs_scaled_gradients(chi, centers, inv_widths, weights, scale_w, scale_c,
-                         scale_s, phi, g, out_w, out_c, out_s):
+                         scale_s, widths, sigma_floor, project, phi, g,
+                         out_w, out_c, out_s):
     """Scaled gradients of Eq. (16): out_x[k] = scale_x[k] * d g_k / d x_k.
 
     With unit scales this is Eq. (16); with scale_x[k] = -Gamma_x * gamma_k it is the
-    right-hand side of the adaptation laws, Eq. (19).  Also fills phi and g.
+    right-hand side of the adaptation laws, Eq. (19), and with ``project`` the width
+    rates are clipped at zero from below where widths <= sigma_floor (the projection
+    that keeps the widths on [sigma_floor, inf)).  Also fills phi and g.
     Returns False (and touches nothing) if chi has a non-finite entry.
     """
     if not _all_finite(chi):
@@ -106,6 +108,11 @@ def nfs_scaled_gradients(chi, centers, inv_widths, weights, scale_w, scale_c,
         for j in range(n_r):
             p = phi[k, j]
             out_w[k, j] = scale_w[k] * p
+            if p == 0.0:               # exactly zero gradients
+                for i in range(n_i):
+                    out_c[k, j, i] = 0.0
+                    out_s[k, j, i] = 0.0
+                continue
             base = 2.0 * (weights[k, j] - gk) * p
             bc = scale_c[k] * base
             bs = scale_s[k] * base
@@ -113,19 +120,11 @@ def nfs_scaled_gradients(chi, centers, inv_widths, weights, scale_w, scale_c,
                 iw = inv_widths[k, j, i]
                 z = (chi[i] - centers[k, j, i]) * iw
                 out_c[k, j, i] = bc * z * iw
-                out_s[k, j, i] = bs * z * z * iw
+                r = bs * z * z * iw
+                if project and r < 0.0 and widths[k, j, i] <= sigma_floor:
+                    r = 0.0
+                out_s[k, j, i] = r
     return True
-
-
-@njit(cache=True, error_model="numpy")
-def nfs_project_width_rates(widths, sigma_floor, rate_s):
-    """Projection of Eq. (19) onto {widths >= sigma_floor}: zero inward rates at the floor."""
-    n_k, n_r, n_i = widths.shape
-    for k in range(n_k):
-        for j in range(n_r):
-            for i in range(n_i):
-                if widths[k, j, i] <= sigma_floor and rate_s[k, j, i] < 0.0:
-                    rate_s[k, j, i] = 0.0
 
 
 @njit(cache=True, error_model="numpy")

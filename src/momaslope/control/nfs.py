@@ -36,34 +36,41 @@ class NeuralFuzzySystem:
     """K multiple-input single-output fuzzy systems of Eq. (10) of Liu & Li, batched.
 
     Output k (``k = 0..K-1``) is the centre-average, product-inference, Gaussian
-    fuzzy system
+    fuzzy system of Eq. (10)::
 
-        g_k(chi) = sum_j w_kj prod_i exp(-((chi_i - c_kji) / s_kji)**2)
-                   / sum_j prod_i exp(-((chi_i - c_kji) / s_kji)**2)
+        ĝ_k(χ) = Σ_j w_kj Π_i exp(-((χ_i - ϖ_kji) / σ_kji)²)
+                 / Σ_j Π_i exp(-((χ_i - ϖ_kji) / σ_kji)²)
 
-    with centres ``c`` (varpi in the paper), widths ``s`` (sigma) and weights ``w``.
     Rule j = 1..N_r of the paper is stored at index ``j - 1``.
-
-    Numerics the paper does not give: firing strengths are computed as logarithms
-    ``s_kj = -sum_i ((chi_i - c_kji) / s_kji)**2`` and normalised with a log-sum-exp
-    over j, so the product of many Gaussians never underflows (with N_i = 36 inputs
-    it does in plain arithmetic); widths are kept at or above ``sigma_floor``.
 
     Parameters
     ----------
     centers : array_like, shape (K, N_r, N_i)
-        Membership-function centres varpi_kji, units of chi_i.
+        Membership-function centres ϖ_kji, units of χ_i.
     widths : array_like, shape (K, N_r, N_i)
-        Membership-function widths sigma_kji >= sigma_floor, units of chi_i.
+        Membership-function widths σ_kji >= sigma_floor, units of χ_i.
     weights : array_like, shape (K, N_r)
         Consequent weights w_kj, units of g_k.
     sigma_floor : float, optional
-        Positive lower bound on the widths (projection after each adaptation step).
+        Positive lower bound on the widths, units of χ (default 1e-6).
 
     Notes
     -----
-    The arrays are copied in and the properties return copies; assign to a property
-    (or use :meth:`set_parameter_vector` / :meth:`restore`) to change parameters.
+    Numerics the paper does not give:
+
+    * the firing strength of rule j is kept as its logarithm
+      ``s_kj = -Σ_i ((χ_i - ϖ_kji) / σ_kji)²`` and normalised with a log-sum-exp over
+      j, ``φ_kj = exp(s_kj - max_j s - log Σ_j exp(s_kj - max_j s))``, so the product of
+      many Gaussians never underflows (with N_i = 36 it does in plain arithmetic).
+      Far from every centre the rule with the largest ``s_kj`` takes all the weight.
+      Results are finite while ``|χ_i - ϖ_kji| / σ_kji < 1e150``;
+    * the widths are projected onto [sigma_floor, ∞): after each :meth:`adapt` step,
+      in :meth:`rates` (inward rates at the floor are zeroed) and in
+      :meth:`set_parameter_vector`.
+
+    Parameters are copied in and the properties return copies; assign to a property
+    (or use :meth:`set_parameter_vector` / :meth:`restore`) to change them.  ``1/σ`` is
+    cached internally, so the hot path divides once per width update only.
     """
 
     def __init__(self, centers, widths, weights, *, sigma_floor=DEFAULT_SIGMA_FLOOR):
@@ -328,12 +335,13 @@ class NeuralFuzzySystem:
         ones = self._ones
         if not _kernels.nfs_scaled_gradients(chi, self._centers, self._inv_widths,
                                              self._weights, ones, ones, ones,
+                                             self._widths, self._sigma_floor, False,
                                              self._phi, self._g, d_w, d_c, d_s):
             raise ValueError("chi must be finite")
         return d_w, d_c, d_s
 
     # ------------------------------------------------------------------ Eq. (19)
-    def rates(self, chi, gamma, gamma_w, gamma_center, gamma_sigma, *, flat=False):
+    def rates(self, chi, gamma, gamma_w, gamma_center, gamma_sigma, *, flat=False, out=None):
         """Right-hand side of the adaptation laws, Eq. (19) of Liu & Li.
 
         ``d/dt w = -Gamma_w gamma_k dg_k/dw``, ``d/dt varpi = -Gamma_varpi gamma_k
@@ -353,6 +361,9 @@ class NeuralFuzzySystem:
         flat : bool, optional
             Return the three rates as one vector in the layout of
             :meth:`parameter_vector` instead of three arrays.
+        out : ndarray, shape (P,), optional
+            Writeable C-contiguous float64 buffer to write the rates into (they are
+            views of it), e.g. a slice of an ODE right-hand side; saves an allocation.
 
         Returns
         -------
@@ -369,15 +380,21 @@ class NeuralFuzzySystem:
         g_s = -_gain(gamma_sigma, "gamma_sigma") * gamma
         n_k, n_r, n_i = self._shape
         n_w, n_c = n_k * n_r, n_k * n_r * n_i
-        out = np.empty(self._theta.size)
+        if out is None:
+            out = np.empty(self._theta.size)
+        elif not (isinstance(out, np.ndarray) and out.dtype == np.float64
+                  and out.shape == self._theta.shape and out.flags.c_contiguous
+                  and out.flags.writeable):
+            raise ValueError(f"out must be a writeable C-contiguous float64 array of shape "
+                             f"{self._theta.shape}")
         r_w = out[:n_w].reshape(n_k, n_r)
         r_c = out[n_w:n_w + n_c].reshape(n_k, n_r, n_i)
         r_s = out[n_w + n_c:].reshape(n_k, n_r, n_i)
         if not _kernels.nfs_scaled_gradients(chi, self._centers, self._inv_widths,
                                              self._weights, g_w, g_c, g_s,
+                                             self._widths, self._sigma_floor, True,
                                              self._phi, self._g, r_w, r_c, r_s):
             raise ValueError("chi must be finite")
-        _kernels.nfs_project_width_rates(self._widths, self._sigma_floor, r_s)
         if flat:
             return self._g.copy(), out
         return self._g.copy(), r_w, r_c, r_s
