@@ -8,7 +8,8 @@ Run: `.venv/bin/python benchmarks/bench_nfs.py` (with `PYTHONPATH=src` if the pa
 * dense  -- random parameters with wide Gaussians, so all 1200 rules fire and every parameter is updated
   (the worst case: the fused kernel skips rules whose normalised firing strength is exactly zero);
 * eq. 14 -- the paper's initialisation on [-1, 1]^36 with χ drawn in that box: the rule centres lie on the
-  diagonal, a typical χ is many widths from all of them, and only the nearest rule fires.
+  diagonal, a typical χ is many widths from all of them, and only the few nearest rules have a non-zero
+  normalised firing strength (column "firing rules", counted over all K outputs).
 
 Each figure is the median over batches of the mean time per call (µs), after a warm-up that includes the
 Numba compilation. Single-threaded; the process is not pinned (on a shared machine pinning to a busy CPU
@@ -97,8 +98,14 @@ def main() -> None:
             nfs.rates(chis[i], gammas[i], GAMMA_W, GAMMA_CENTER, GAMMA_SIGMA, flat=True)
 
         firing = np.mean([np.count_nonzero(nfs.gradients(chi)[0]) for chi in chis[:32]])
+        buffer = np.empty(nfs.n_parameters)
+
+        def rates_out():
+            i = next(counter) & 255
+            nfs.rates(chis[i], gammas[i], GAMMA_W, GAMMA_CENTER, GAMMA_SIGMA, flat=True, out=buffer)
+
         for label, function in (("adapt (value+gradients+step)", adapt), ("__call__ (value only)", value),
-                                ("rates(flat=True)", rates)):
+                                ("rates(flat=True)", rates), ("rates(flat=True, out=buffer)", rates_out)):
             median, p90 = per_call_us(function)
             rows.append((name, label, median, p90, firing))
         assert np.all(np.isfinite(nfs.parameter_vector()))
