@@ -1,0 +1,93 @@
+"""Summary metrics of a run: tracking errors, force-step rejection, torques, limits, timing.
+
+Definitions (documented in the README as well):
+
+* position error ‖e_p‖ = ‖p − p_d‖ (mm); orientation error ‖e_o‖ = ‖(φ, θ, ψ) − (φ_d, θ_d, ψ_d)‖ with each
+  component wrapped to (−180°, 180°] (deg); RMS over the logged samples, uniformly spaced in time;
+* force step at t_on: ``position_error_at_force_step_mm`` = ‖e_p(t_on)‖; ``peak_position_error_after_force_mm``
+  = max over t ≥ t_on; the recovery band is the pre-step level (max ‖e_p‖ over the 0.5 s before t_on)
+  plus 10 % of the rise above it; ``recovery_time_s`` = the last time ‖e_p‖ is outside the band, minus t_on
+  (``None`` with ``recovered = false`` if it is still outside at the end);
+* torques: RMS over all actuators and samples, the peak |τ|, and per actuator the fraction of time beyond
+  its limit (limits are reported, never clipped).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..sim.simulator import Result, column_names
+
+__all__ = ["compute_metrics", "POSITION", "EULER"]
+
+POSITION = ("p_x", "p_y", "p_z")
+EULER = ("euler_phi", "euler_theta", "euler_psi")
+
+
+def _rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values)))) if values.size else math.nan
+
+
+def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
+                    force_start_s: float | None) -> dict:
+    """The metrics dictionary written to ``metrics.json`` and shown in the summary table."""
+    time = result.time
+    position_error = np.linalg.norm(result.block("e_", POSITION), axis=1) * 1e3
+    orientation_error = np.degrees(np.linalg.norm(result.block("e_", EULER), axis=1))
+    actuators = column_names(n_joints)["actuators"]
+    torques = result.block("tau_", actuators)
+    limits = np.asarray(torque_limits, dtype=float)
+    beyond = np.abs(torques) > limits
+    metrics = {
+        "status": result.status,
+        "failure_time_s": None if result.failure is None else result.failure.time_s,
+        "failure_cause": None if result.failure is None else result.failure.cause,
+        "simulated_s": result.simulated_s,
+        "samples": int(time.size),
+        "rms_position_error_mm": _rms(position_error),
+        "max_position_error_mm": float(position_error.max()) if time.size else math.nan,
+        "rms_orientation_error_deg": _rms(orientation_error),
+        "max_orientation_error_deg": float(orientation_error.max()) if time.size else math.nan,
+        "position_error_at_end_mm": float(position_error[-1]) if time.size else math.nan,
+        "orientation_error_at_end_deg": float(orientation_error[-1]) if time.size else math.nan,
+        "rms_position_error_per_axis_mm": [_rms(result.columns[f"e_{name}"] * 1e3) for name in POSITION],
+        "rms_torque_nm": _rms(torques),
+        "peak_torque_nm": float(np.abs(torques).max()) if time.size else math.nan,
+        "peak_torque_per_actuator_nm": {name: float(np.abs(torques[:, i]).max()) if time.size else math.nan
+                                        for i, name in enumerate(actuators)},
+        "rms_torque_per_actuator_nm": {name: _rms(torques[:, i]) for i, name in enumerate(actuators)},
+        "torque_limits_nm": {name: float(limits[i]) for i, name in enumerate(actuators)},
+        "limits_exceeded": [name for i, name in enumerate(actuators) if beyond[:, i].any()],
+        "time_beyond_limit_fraction": {name: float(beyond[:, i].mean()) if time.size else 0.0
+                                       for i, name in enumerate(actuators)},
+        "max_jacobian_condition": float(result.columns["jacobian_condition"].max()) if time.size else math.nan,
+        "wall_time_s": result.wall_time_s,
+        "real_time_factor": result.real_time_factor,
+    }
+    metrics.update(_force_step_metrics(time, position_error, force_start_s))
+    return metrics
+
+
+def _force_step_metrics(time: np.ndarray, position_error: np.ndarray, start: float | None) -> dict:
+    empty = {"force_start_s": start, "position_error_at_force_step_mm": None,
+             "peak_position_error_after_force_mm": None, "recovery_time_s": None, "recovered": None}
+    if start is None or time.size == 0 or start > time[-1]:
+        return empty
+    at = int(np.searchsorted(time, start - 1e-12))
+    before = position_error[(time >= start - 0.5) & (time < start)]
+    level = float(before.max()) if before.size else float(position_error[at])
+    after = position_error[at:]
+    peak = float(after.max())
+    band = level + 0.1 * max(peak - level, 0.0)
+    outside = np.nonzero(after > band)[0]
+    if outside.size == 0:
+        recovery, recovered = 0.0, True
+    elif outside[-1] == after.size - 1:
+        recovery, recovered = None, False
+    else:
+        recovery, recovered = float(time[at + outside[-1] + 1] - start), True
+    return {"force_start_s": start, "position_error_at_force_step_mm": float(position_error[at]),
+            "peak_position_error_after_force_mm": peak, "recovery_band_mm": band,
+            "recovery_time_s": recovery, "recovered": recovered}

@@ -1,0 +1,101 @@
+"""Figures of a run in the style of the paper's Fig. 4, plus the torques (which the paper omits).
+
+Matplotlib with the non-interactive Agg backend; every function writes one PNG and returns its path.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..sim.simulator import Result, column_names  # noqa: E402
+
+__all__ = ["FIGURES", "plot_all", "plot_locus"]
+
+FIGURES = ("fig4a_locus.png", "fig4b_disturbance.png", "fig4c_position_error.png", "fig4d_euler_error.png",
+           "fig4e_velocity_error.png", "fig4f_euler_rate_error.png", "torques.png")
+_POSITION = ("p_x", "p_y", "p_z")
+_EULER = ("euler_phi", "euler_theta", "euler_psi")
+_POSITION_LABELS = ("$x$", "$y$", "$z$")
+_EULER_LABELS = (r"$\phi$", r"$\theta$", r"$\psi$")
+
+
+def _mark_events(axis, events):
+    for time, label in events:
+        axis.axvline(time, color="0.5", linestyle=":", linewidth=1.0)
+        axis.annotate(label, (time, 1.0), xycoords=("data", "axes fraction"), fontsize=8, color="0.3",
+                      xytext=(3, -10), textcoords="offset points")
+
+
+def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limits=None) -> Path:
+    figure, axis = plt.subplots(figsize=(7.0, 3.6), constrained_layout=True)
+    for index, (values, label) in enumerate(zip(series, labels)):
+        line, = axis.plot(time, values, linewidth=1.1, label=label)
+        if limits is not None:
+            for sign in (1, -1):
+                axis.axhline(sign * limits[index], color=line.get_color(), linestyle="--", linewidth=0.7, alpha=0.6)
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(ylabel)
+    axis.set_title(title, fontsize=10)
+    axis.grid(True, alpha=0.3)
+    axis.set_xlim(time[0], time[-1]) if len(time) > 1 else None
+    axis.legend(loc="best", fontsize=8, ncol=min(len(labels), 6))
+    _mark_events(axis, events)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path
+
+
+def plot_locus(path: Path, result: Result, *, title: str = "Fig. 4(a): desired and controlled locus") -> Path:
+    """3-D locus of the end-effector in frame B: desired (dashed) and controlled (solid), start and end."""
+    desired = result.block("", [f"{name}_d" for name in _POSITION])
+    actual = result.block("", _POSITION)
+    figure = plt.figure(figsize=(6.4, 5.2), constrained_layout=True)
+    axis = figure.add_subplot(projection="3d")
+    axis.plot(*desired.T, "--", color="C1", linewidth=1.6, label="desired")
+    axis.plot(*actual.T, color="C0", linewidth=1.0, label="controlled")
+    axis.scatter(*desired[0], color="k", marker="o", s=18, label="start")
+    axis.scatter(*desired[-1], color="k", marker="s", s=18, label="end")
+    axis.set_xlabel("$X_B$ (m)")
+    axis.set_ylabel("$Y_B$ (m)")
+    axis.set_zlabel("$Z_B$ (m)")
+    axis.set_title(title, fontsize=10)
+    axis.legend(loc="upper left", fontsize=8)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path
+
+
+def plot_all(result: Result, out_dir: Path, *, n_joints: int, torque_limits, title: str = "",
+             events=()) -> list[Path]:
+    """Write every figure of :data:`FIGURES` into ``out_dir``; ``events`` is [(time, label)] to mark."""
+    out_dir = Path(out_dir)
+    time = result.time
+    names = column_names(n_joints)
+    actuator_labels = [rf"$\tau_{{{name}}}$" for name in names["actuators"]]
+    prefix = f"{title}: " if title else ""
+    paths = [plot_locus(out_dir / FIGURES[0], result, title=f"{prefix}Fig. 4(a) desired and controlled locus")]
+    paths.append(_time_plot(out_dir / FIGURES[1], time, result.block("tau_dist_", names["actuators"]).T,
+                            actuator_labels, "disturbance torque (N·m)", f"{prefix}Fig. 4(b) disturbance torques",
+                            events))
+    paths.append(_time_plot(out_dir / FIGURES[2], time, 1e3 * result.block("e_", _POSITION).T,
+                            [f"$e_{label[1]}$" for label in _POSITION_LABELS], "position error (mm)",
+                            f"{prefix}Fig. 4(c) position errors", events))
+    paths.append(_time_plot(out_dir / FIGURES[3], time, np.degrees(result.block("e_", _EULER).T),
+                            [rf"$e_{{{label[1:-1]}}}$" for label in _EULER_LABELS], "Euler angle error (deg)",
+                            f"{prefix}Fig. 4(d) Euler angle errors", events))
+    paths.append(_time_plot(out_dir / FIGURES[4], time, 1e3 * result.block("de_", _POSITION).T,
+                            [rf"$\dot e_{label[1]}$" for label in _POSITION_LABELS], "velocity error (mm/s)",
+                            f"{prefix}Fig. 4(e) linear velocity errors", events))
+    paths.append(_time_plot(out_dir / FIGURES[5], time, np.degrees(result.block("de_", _EULER).T),
+                            [rf"$\dot e_{{{label[1:-1]}}}$" for label in _EULER_LABELS],
+                            "Euler rate error (deg/s)", f"{prefix}Fig. 4(f) Euler angle rate errors", events))
+    paths.append(_time_plot(out_dir / FIGURES[6], time, result.block("tau_", names["actuators"]).T,
+                            actuator_labels, "torque (N·m)", f"{prefix}actuator torques (dashed: limits)",
+                            events, limits=np.asarray(torque_limits)))
+    return paths

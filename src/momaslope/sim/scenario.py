@@ -1,0 +1,336 @@
+"""Scenario files: everything a run needs, in TOML, validated once with messages that name the field.
+
+A scenario holds the robot, slope, duration, seed, the reference trajectory, the controller and its gains,
+the disturbances and events, the integration settings and the divergence limits. Builtin scenarios live in
+``momaslope/sim/data``; ``--set key=value`` overrides any field by its dotted path before validation.
+Units are in the key names; angles in degrees.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..errors import ScenarioError
+from .trajectory import TrajectoryParameters
+
+__all__ = ["Scenario", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
+           "apply_overrides", "CONTROLLER_NAMES", "CHI_BLOCKS"]
+
+_DATA = "momaslope.sim.data"
+CONTROLLER_NAMES = ("anfc", "pid", "computed-torque", "sliding-mode")
+CHI_BLOCKS = ("zeta", "zeta_dot", "x_d", "x_d_dot", "x_d_ddot")
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Gain = Union[Positive, Annotated[list[Positive], Field(min_length=1, max_length=6)]]
+NonNegativeGain = Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=6)]]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
+
+
+class TrajectorySchema(_Strict):
+    """``[trajectory]``: the wheel/joint reference motion (see :class:`~momaslope.sim.trajectory.TrajectoryParameters`).
+
+    Its duration is the scenario's ``duration_s``.
+    """
+
+    initial_position_m: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    initial_heading_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)] = 0.0
+    initial_joints_deg: Annotated[list[Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]],
+                                  Field(min_length=1)]
+    speed_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
+    speed_mps: Annotated[list[Annotated[float, Field(ge=-2, le=2, allow_inf_nan=False)]], Field(min_length=1)]
+    yaw_rate_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
+    yaw_rate_deg_s: Annotated[list[Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)]],
+                              Field(min_length=1)]
+    joint_amplitude_deg: list[Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)]]
+    joint_frequency_hz: list[Annotated[float, Field(ge=0, le=5, allow_inf_nan=False)]]
+    joint_phase_deg: list[Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]]
+    joint_envelope_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
+    joint_envelope: Annotated[list[Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]], Field(min_length=1)]
+
+
+class AnfcSchema(_Strict):
+    """``[controller.anfc]``: the neural-fuzzy system of eqs. (10), (14) and the laws (19)."""
+
+    n_rules: Annotated[int, Field(ge=1, le=5000)] = 200
+    gamma_w: NonNegative = 0.2
+    gamma_center: NonNegative = 0.1
+    gamma_sigma: NonNegative = 0.1
+    inputs: Annotated[list[Literal["zeta", "zeta_dot", "x_d", "x_d_dot", "x_d_ddot"]], Field(min_length=1)] = \
+        list(CHI_BLOCKS)
+    initialization: Literal["evenly-spaced", "experience"] = "evenly-spaced"
+    chi_margin: NonNegative = 0.1
+    g_lower: Union[Finite, list[Finite]] = -50.0
+    g_upper: Union[Finite, list[Finite]] = 50.0
+    width_scale: Positive = 3.0
+    nominal_mass_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 1.0
+    sigma_floor: Positive = 1e-6
+
+    @field_validator("inputs")
+    @classmethod
+    def _unique(cls, value):
+        if len(set(value)) != len(value):
+            raise ValueError("must not repeat a block")
+        return value
+
+
+class ComputedTorqueSchema(_Strict):
+    """``[controller.computed_torque]``: mass_scale multiplies every mass and inertia of the controller's model."""
+
+    mass_scale: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 1.0
+
+
+class SlidingModeSchema(_Strict):
+    """``[controller.sliding_mode]``: switching gain K_s and boundary layer Φ of the saturation."""
+
+    switching_gain: NonNegative = 20.0
+    boundary_layer: Positive = 0.05
+
+
+class ControllerSchema(_Strict):
+    """``[controller]``: which controller, and the gains shared by the ANFC and the baselines (eqs. 11, 17)."""
+
+    name: Literal["anfc", "pid", "computed-torque", "sliding-mode"] = "anfc"
+    kp: Gain = 100.0
+    ki: NonNegativeGain = 10.0
+    lambda_: Gain = Field(default=2.0, alias="lambda")
+    k_epsilon: NonNegativeGain = 0.0
+    boundary_layer: NonNegative = 0.0
+    measured_force: bool = False
+    task_indices: Union[Annotated[list[Annotated[int, Field(ge=0, le=5)]], Field(min_length=1, max_length=6)],
+                        None] = None
+    anfc: AnfcSchema = AnfcSchema()
+    computed_torque: ComputedTorqueSchema = ComputedTorqueSchema()
+    sliding_mode: SlidingModeSchema = SlidingModeSchema()
+
+
+class NoiseSchema(_Strict):
+    """``[disturbances.noise]``: band-limited white noise torques, σ = √(P/T_s)."""
+
+    enabled: bool = True
+    power: Union[NonNegative, list[NonNegative]] = 0.0
+    sample_time_s: Positive = 0.01
+
+
+class ForceSchema(_Strict):
+    """``[disturbances.force]``: a step force at the end-effector along B's axes (N), on from start_s."""
+
+    enabled: bool = True
+    force_n: Annotated[list[Finite], Field(min_length=3, max_length=3)] = [20.0, 0.0, 0.0]
+    start_s: NonNegative = 2.0
+    stop_s: Union[Positive, None] = None
+
+
+class DisturbancesSchema(_Strict):
+    noise: NoiseSchema = NoiseSchema()
+    force: ForceSchema = ForceSchema()
+
+
+class IntegrationSchema(_Strict):
+    """``[integration]``: fixed-step RK4; a sampled controller (zero-order hold) or one inside the ODE."""
+
+    mode: Literal["sampled", "continuous"] = "sampled"
+    control_period_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 1e-4
+    substeps: Annotated[int, Field(ge=1, le=1000)] = 1
+    log_period_s: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.005
+
+
+class InitialSchema(_Strict):
+    """``[initial]``: the plant's start relative to the reference's start (zero = on the trajectory, at rest)."""
+
+    platform_offset_m: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    heading_offset_deg: Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)] = 0.0
+    joint_offset_deg: Union[list[Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]], None] = None
+
+
+class LimitsSchema(_Strict):
+    """``[limits]``: a run stops (numerical failure) when any is exceeded."""
+
+    max_position_error_m: Positive = 1.0
+    max_orientation_error_deg: Annotated[float, Field(gt=0, le=180, allow_inf_nan=False)] = 120.0
+    max_jacobian_condition: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 1e6
+
+
+class Scenario(_Strict):
+    """A whole run. See ``momaslope/sim/data/paper.toml`` for every key with its justification."""
+
+    schema_version: Annotated[int, Field(ge=1, le=1)] = 1
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    robot: Annotated[str, Field(min_length=1)] = "pioneer3dx-powercube4"
+    slope_deg: Annotated[float, Field(ge=0, lt=60, allow_inf_nan=False)] = 30.0
+    duration_s: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = 12.0
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
+    trajectory: TrajectorySchema
+    controller: ControllerSchema = ControllerSchema()
+    disturbances: DisturbancesSchema = DisturbancesSchema()
+    integration: IntegrationSchema = IntegrationSchema()
+    initial: InitialSchema = InitialSchema()
+    limits: LimitsSchema = LimitsSchema()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        ratio = self.duration_s / self.integration.control_period_s
+        if abs(ratio - round(ratio)) > 1e-6 * ratio:
+            raise ValueError(f"duration_s ({self.duration_s:g}) must be a whole number of "
+                             f"integration.control_period_s ({self.integration.control_period_s:g})")
+        return self
+
+    def trajectory_parameters(self) -> TrajectoryParameters:
+        """The reference motion with this scenario's duration."""
+        return TrajectoryParameters(duration_s=self.duration_s, **self.trajectory.model_dump())
+
+    def to_dict(self) -> dict:
+        """The fully resolved scenario as plain data (TOML-writable: ``None`` entries are omitted)."""
+        return _drop_none(self.model_dump(by_alias=True))
+
+
+def _drop_none(value):
+    if isinstance(value, dict):
+        return {key: _drop_none(item) for key, item in value.items() if item is not None}
+    if isinstance(value, list):
+        return [_drop_none(item) for item in value]
+    return value
+
+
+def _field_path(location: tuple) -> str:
+    parts = []
+    for part in location:
+        if isinstance(part, int):
+            parts[-1:] = [f"{parts[-1]}[{part}]"] if parts else [f"[{part}]"]
+        elif part in ("float", "int", "list[float]", "list[int]", "bool", "str", "none") or "[" in str(part) \
+                or str(part).startswith(("constrained-", "function-")) or "Annotated" in str(part):
+            continue  # union branch names that pydantic adds to the location
+        else:
+            parts.append(str(part))
+    return ".".join(parts) or "(top level)"
+
+
+def _message(error: dict) -> str:
+    kind = error["type"]
+    if kind == "missing":
+        return "is required but missing"
+    if kind == "extra_forbidden":
+        return "is not a known key (check the spelling)"
+    message = error["msg"].removeprefix("Value error, ")
+    if "input" in error and not isinstance(error["input"], dict):
+        return f"{message}, got {error['input']!r}"
+    return message
+
+
+def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
+    """Validate a scenario document.
+
+    Raises
+    ------
+    ScenarioError
+        ``"scenario <source>: field '<path>' <what is allowed>"`` for the first invalid field.
+    """
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        # In a union (scalar-or-list) report the scalar branch's complaint, which says the range.
+        first = errors[0]
+        raise ScenarioError(f"scenario {source}: field '{_field_path(first['loc'])}' {_message(first)}") from None
+    trajectory = scenario.trajectory
+    n_joints = len(trajectory.initial_joints_deg)
+    for name in ("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg"):
+        if len(getattr(trajectory, name)) != n_joints:
+            raise ScenarioError(f"scenario {source}: field 'trajectory.{name}' must hold {n_joints} numbers "
+                                f"(one per joint of trajectory.initial_joints_deg), got {len(getattr(trajectory, name))}")
+    try:
+        scenario.trajectory_parameters()
+    except ValueError as exc:
+        raise ScenarioError(f"scenario {source}: field 'trajectory': {exc}") from None
+    return scenario
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    return sorted(entry.name.removesuffix(".toml") for entry in resources.files(_DATA).iterdir()
+                  if entry.name.endswith(".toml"))
+
+
+def _parse_value(text: str):
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word: a string
+
+
+def apply_overrides(data: dict, overrides: list[str], *, source: str = "--set") -> dict:
+    """Return a copy of ``data`` with ``key.path=value`` overrides applied (values parsed as TOML).
+
+    Raises
+    ------
+    ScenarioError
+        For an override without ``=`` or an empty key; unknown keys are caught by validation.
+    """
+    data = copy.deepcopy(data)
+    for override in overrides:
+        key, separator, text = override.partition("=")
+        key = key.strip()
+        if not separator or not key or any(not part for part in key.split(".")):
+            raise ScenarioError(f"{source} '{override}': expected key.path=value, e.g. controller.kp=50")
+        target = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = target.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise ScenarioError(f"{source} '{override}': '{part}' is not a table")
+            target = child
+        target[parts[-1]] = _parse_value(text.strip())
+    return data
+
+
+def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = None) -> Scenario:
+    """Load a builtin scenario by name or a scenario TOML file by path, apply overrides, validate.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown name, unreadable or malformed file, unknown key, value out of range.
+    """
+    text_name = str(name_or_path)
+    if text_name in builtin_scenarios():
+        source = f"builtin:{text_name}"
+        text = (resources.files(_DATA) / f"{text_name}.toml").read_text(encoding="utf-8")
+    else:
+        path = Path(name_or_path)
+        if path.suffix != ".toml" and not path.exists():
+            raise ScenarioError(f"unknown scenario '{text_name}': give a builtin name "
+                                f"({', '.join(builtin_scenarios())}) or a path to a .toml file")
+        source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ScenarioError(f"scenario {path}: cannot be read ({exc.strerror or exc})") from None
+        except UnicodeDecodeError:
+            raise ScenarioError(f"scenario {path}: is not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario {source}: is not valid TOML ({exc})") from None
+    if overrides:
+        data = apply_overrides(data, overrides)
+    return scenario_from_dict(data, source=source)
+
+
+def scenario_to_toml(scenario: Scenario) -> str:
+    """The fully resolved scenario as TOML text (enough to rerun it bit for bit)."""
+    header = ("# Resolved scenario written by momaslope: every value used by the run, defaults included.\n"
+              f"# Rerun with: momaslope run scenario.toml\n")
+    return header + tomli_w.dumps(scenario.to_dict())
+

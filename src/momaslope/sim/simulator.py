@@ -1,0 +1,275 @@
+"""The closed loop: plant (eq. 7 reduced) + disturbances + controller, integrated with fixed-step RK4.
+
+Two controller modes:
+
+* ``sampled`` — a digital controller: at t_k = k·T_c it reads (ζ, q̇), computes τ and advances its own
+  state by one explicit Euler step; τ is held (zero-order hold) while the plant is integrated over T_c in
+  ``substeps`` RK4 steps;
+* ``continuous`` — the controller inside the ODE, as the paper's Simulink model would be: the controller's
+  state (∫γ, the NFS parameters) is integrated with the plant by the same RK4, step T_c/substeps.
+
+Disturbance torques and F_ext are held over each RK4 step at their value at the step's midpoint (the noise
+is a zero-order hold at its own sample time; the force a step), so no RK4 stage straddles a jump when the
+jump times are multiples of the step. A numerical failure (non-finite state, singular J, runaway error)
+stops the run: the :class:`Result` keeps everything logged up to there, with the time and the cause.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..control.base import Controller, Reference
+from ..errors import SimulationDiverged
+from ..model import SlopeModel
+from ..model.kinematics import wrap_angle
+from .disturbances import Disturbances
+
+__all__ = ["SimulationSettings", "Result", "simulate", "column_names"]
+
+_POSE_NAMES = ("p_x", "p_y", "p_z", "euler_phi", "euler_theta", "euler_psi")
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How to integrate: duration (s), control period T_c (s), RK4 steps per period, mode, logging, limits."""
+
+    duration_s: float
+    control_period_s: float
+    substeps: int = 1
+    mode: str = "sampled"
+    log_period_s: float = 0.005
+    max_position_error_m: float = 1.0
+    max_orientation_error_deg: float = 120.0
+    max_jacobian_condition: float = 1e6
+
+
+@dataclass
+class Result:
+    """What a run produced: logged columns (time in ``"t"``), status, failure, timing. The simulator
+    neither prints nor plots; the CLI writes and plots a Result."""
+
+    columns: dict[str, np.ndarray]
+    status: str
+    failure: SimulationDiverged | None
+    wall_time_s: float
+    simulated_s: float
+    settings: SimulationSettings
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.columns["t"]
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def block(self, prefix: str, names) -> np.ndarray:
+        """Stack columns ``prefix + name`` into an (N, len(names)) array."""
+        return np.column_stack([self.columns[prefix + name] for name in names])
+
+
+def column_names(n_joints: int) -> dict[str, list[str]]:
+    """Names of the logged blocks for an n-joint arm."""
+    joints = [f"q{i}" for i in range(1, n_joints + 1)]
+    actuators = ["L", "R"] + [str(i) for i in range(1, n_joints + 1)]
+    return {
+        "zeta": ["x_m", "y_m", "phi_m", "phi_L", "phi_R"] + joints,
+        "qdot": ["dphi_L", "dphi_R"] + [f"d{name}" for name in joints],
+        "pose": list(_POSE_NAMES),
+        "actuators": actuators,
+    }
+
+
+class _Log:
+    def __init__(self):
+        self.rows: dict[str, list] = {}
+
+    def add(self, name: str, value) -> None:
+        self.rows.setdefault(name, []).append(value)
+
+    def add_block(self, prefix: str, names, values) -> None:
+        for name, value in zip(names, np.ravel(values)):
+            self.add(prefix + name, float(value))
+
+    def columns(self) -> dict[str, np.ndarray]:
+        length = min((len(values) for values in self.rows.values()), default=0)
+        return {name: np.asarray(values[:length], dtype=float) for name, values in self.rows.items()}
+
+
+def _rk4(derivative: Callable[[np.ndarray], np.ndarray], state: np.ndarray, dt: float) -> np.ndarray:
+    k1 = derivative(state)
+    k2 = derivative(state + 0.5 * dt * k1)
+    k3 = derivative(state + 0.5 * dt * k2)
+    k4 = derivative(state + dt * k3)
+    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def simulate(plant: SlopeModel, controller: Controller, reference: Callable[[float], Reference],
+             disturbances: Disturbances, settings: SimulationSettings, *, zeta0: np.ndarray,
+             qdot0: np.ndarray, controller_measures_force: bool = False,
+             progress: Callable[[float], None] | None = None) -> Result:
+    """Run the closed loop from (ζ0, q̇0) for ``settings.duration_s`` and return the :class:`Result`.
+
+    Parameters
+    ----------
+    plant : the true model (forward dynamics, eq. 7).
+    controller : any :class:`~momaslope.control.base.Controller`.
+    reference : t ↦ Reference (x_d, ẋ_d, ẍ_d).
+    disturbances : τ_dist(t) added to τ, F_ext(t) on the end-effector.
+    controller_measures_force : pass F_ext(t) to the controller (it applies −JᵀF only if so configured).
+    progress : called with the simulated time after each control period.
+    """
+    n_zeta, n_q = plant.n_zeta, plant.n_q
+    names = column_names(plant.n_joints)
+    period = settings.control_period_s
+    steps = int(round(settings.duration_s / period))
+    substeps = settings.substeps
+    dt = period / substeps
+    log_every = max(1, int(round(settings.log_period_s / period)))
+    continuous = settings.mode == "continuous"
+    state = np.concatenate([np.asarray(zeta0, dtype=float), np.asarray(qdot0, dtype=float)])
+    log = _Log()
+    failure = None
+    max_orientation = math.radians(settings.max_orientation_error_deg)
+    start = _time.perf_counter()
+
+    def plant_rate(plant_state, tau, force):
+        zeta, qdot = plant_state[:n_zeta], plant_state[n_zeta:]
+        return np.concatenate([plant.zeta_dot(zeta, qdot), plant.forward_dynamics(zeta, qdot, tau, force)])
+
+    def measured_force(t):
+        return disturbances.force(t) if controller_measures_force else None
+
+    def record(t, plant_state, ref, output, tau_disturbance, force):
+        zeta, qdot = plant_state[:n_zeta], plant_state[n_zeta:]
+        pose = plant.pose(zeta)
+        jacobian = plant.jacobian(zeta)
+        velocity = jacobian @ qdot
+        log.add("t", t)
+        log.add_block("", names["zeta"], zeta)
+        log.add_block("", names["qdot"], qdot)
+        log.add_block("", names["pose"], pose)
+        log.add_block("", [f"{name}_d" for name in names["pose"]], ref.pose)
+        log.add_block("v_", names["pose"], velocity)
+        log.add_block("v_", [f"{name}_d" for name in names["pose"]], ref.velocity)
+        error = pose - ref.pose
+        error[3:] = wrap_angle(error[3:])
+        log.add_block("e_", names["pose"], error)
+        log.add_block("de_", names["pose"], velocity - ref.velocity)
+        log.add_block("tau_", names["actuators"], output.tau)
+        log.add_block("tau_dist_", names["actuators"], tau_disturbance)
+        log.add_block("f_ext_", ["x", "y", "z", "phi", "theta", "psi"], force)
+        log.add("jacobian_condition", float(np.linalg.cond(jacobian)))
+        for key, value in output.signals.items():
+            values = np.ravel(value)
+            if values.size == 1:
+                log.add(f"ctrl_{key}", float(values[0]))
+            else:
+                for index, item in enumerate(values):
+                    log.add(f"ctrl_{key}_{index}", float(item))
+        return error, log.rows["jacobian_condition"][-1]
+
+    def check(t, plant_state, error, condition):
+        if not np.all(np.isfinite(plant_state)):
+            raise SimulationDiverged(t, "non-finite state")
+        if condition is not None and not condition < settings.max_jacobian_condition:
+            raise SimulationDiverged(t, f"singular Jacobian (cond(J) = {condition:.3g} > "
+                                        f"{settings.max_jacobian_condition:.3g})")
+        position_error = float(np.linalg.norm(error[:3]))
+        if not position_error <= settings.max_position_error_m:
+            raise SimulationDiverged(t, f"runaway position error {position_error:.3g} m > "
+                                        f"{settings.max_position_error_m:g} m")
+        orientation_error = float(np.abs(error[3:]).max())
+        if not orientation_error <= max_orientation:
+            raise SimulationDiverged(t, f"runaway orientation error {math.degrees(orientation_error):.3g}° > "
+                                        f"{settings.max_orientation_error_deg:g}°")
+
+    try:
+        if continuous:
+            controller_state = controller.get_state()
+            n_plant = n_zeta + n_q
+            for k in range(steps):
+                t = k * period
+                ref = reference(t)
+                if k % log_every == 0:
+                    output = controller.evaluate(t, state[:n_zeta], state[n_zeta:], ref, measured_force(t))
+                    error, condition = record(t, state, ref, output, disturbances.torque(t + 0.5 * dt),
+                                              disturbances.force(t + 0.5 * dt))
+                    check(t, state, error, condition)
+                augmented = np.concatenate([state, controller_state])
+                for j in range(substeps):
+                    t_step = t + j * dt
+                    tau_disturbance = disturbances.torque(t_step + 0.5 * dt)
+                    force = disturbances.force(t_step + 0.5 * dt)
+                    stage_time = [t_step]
+
+                    def rate(y, _t=stage_time):
+                        controller.set_state(y[n_plant:])
+                        zeta, qdot = y[:n_zeta], y[n_zeta:n_plant]
+                        out = controller.evaluate(_t[0], zeta, qdot, reference(_t[0]), measured_force(_t[0]))
+                        return np.concatenate([plant_rate(y[:n_plant], out.tau + tau_disturbance, force),
+                                               out.state_rate])
+
+                    # RK4 stage times: t, t + dt/2, t + dt/2, t + dt.
+                    k1 = rate(augmented)
+                    stage_time[0] = t_step + 0.5 * dt
+                    k2 = rate(augmented + 0.5 * dt * k1)
+                    k3 = rate(augmented + 0.5 * dt * k2)
+                    stage_time[0] = t_step + dt
+                    k4 = rate(augmented + dt * k3)
+                    augmented = augmented + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                state, controller_state = augmented[:n_plant], augmented[n_plant:]
+                controller.set_state(controller_state)
+                if not np.all(np.isfinite(augmented)):
+                    raise SimulationDiverged((k + 1) * period, "non-finite state")
+                if progress is not None:
+                    progress((k + 1) * period)
+        else:
+            for k in range(steps):
+                t = k * period
+                ref = reference(t)
+                output = controller.compute(t, state[:n_zeta], state[n_zeta:], ref, period, measured_force(t))
+                tau = np.asarray(output.tau, dtype=float)
+                if not np.all(np.isfinite(tau)):
+                    raise SimulationDiverged(t, "non-finite torque from the controller")
+                if k % log_every == 0:
+                    error, condition = record(t, state, ref, output, disturbances.torque(t + 0.5 * dt),
+                                              disturbances.force(t + 0.5 * dt))
+                    check(t, state, error, condition)
+                else:
+                    quick = plant.pose(state[:n_zeta]) - ref.pose
+                    quick[3:] = wrap_angle(quick[3:])
+                    check(t, state, quick, None)
+                for j in range(substeps):
+                    t_step = t + j * dt
+                    tau_total = tau + disturbances.torque(t_step + 0.5 * dt)
+                    force = disturbances.force(t_step + 0.5 * dt)
+                    state = _rk4(lambda y: plant_rate(y, tau_total, force), state, dt)
+                if progress is not None:
+                    progress((k + 1) * period)
+        # final sample at t = duration
+        t = steps * period
+        ref = reference(t)
+        output = controller.evaluate(t, state[:n_zeta], state[n_zeta:], ref, measured_force(t))
+        error, condition = record(t, state, ref, output, disturbances.torque(t), disturbances.force(t))
+        check(t, state, error, condition)
+        status = "completed"
+    except SimulationDiverged as exc:
+        failure, status = exc, "diverged"
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        t_fail = log.rows["t"][-1] if log.rows.get("t") else 0.0
+        failure, status = SimulationDiverged(t_fail, f"{type(exc).__name__}: {exc}"), "diverged"
+    wall = _time.perf_counter() - start
+    columns = log.columns()
+    simulated = float(columns["t"][-1]) if columns.get("t") is not None and len(columns["t"]) else 0.0
+    if failure is not None:
+        simulated = failure.time_s
+    return Result(columns=columns, status=status, failure=failure, wall_time_s=wall, simulated_s=simulated,
+                  settings=settings)
