@@ -25,3 +25,8 @@ def random_configuration(rng: np.random.Generator, model: SlopeModel) -> np.ndar
     zeta[:2] *= 2.0
     zeta[5:] = rng.uniform(-1.2, 1.2, model.n_joints)
     return zeta
+
+
+#: Overrides that shrink the paper scenario to a run of a few seconds of wall time for tests.
+REDUCED = ["duration_s=0.02", "controller.anfc.n_rules=20", "integration.log_period_s=0.001",
+           "disturbances.force.start_s=0.01"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Optional
 
 import click
@@ -71,6 +72,128 @@ def check_model_command(robot: str, slope: float, seed: int, samples: int) -> No
         console.print(f"{len(failed)} of {len(results)} checks failed")
         sys.exit(1)
     console.print(f"all {len(results)} checks passed")
+
+
+@cli.command("scenarios")
+def scenarios_command() -> None:
+    """List the builtin scenarios."""
+    from .sim.scenario import builtin_scenarios, load_scenario
+    table = Table("name", "robot", "slope (deg)", "duration (s)", "controller", "description")
+    for name in builtin_scenarios():
+        scenario = load_scenario(name)
+        table.add_row(name, scenario.robot, f"{scenario.slope_deg:g}", f"{scenario.duration_s:g}",
+                      scenario.controller.name, scenario.description)
+    _console().print(table)
+
+
+def _summary_table(metrics: dict, title: str) -> Table:
+    def number(key, digits=2, unit=""):
+        value = metrics.get(key)
+        return "—" if value is None else f"{value:.{digits}f}{unit}"
+
+    table = Table("quantity", "value", title=title)
+    rows = [
+        ("status", metrics["status"] + ("" if metrics["failure_cause"] is None else
+                                        f" at t = {metrics['failure_time_s']:.4g} s: {metrics['failure_cause']}")),
+        ("RMS position error", number("rms_position_error_mm", 3, " mm")),
+        ("max position error", number("max_position_error_mm", 3, " mm")),
+        ("RMS orientation error", number("rms_orientation_error_deg", 4, "°")),
+        ("max orientation error", number("max_orientation_error_deg", 4, "°")),
+        ("position error at end", number("position_error_at_end_mm", 3, " mm")),
+        ("position error at the force step", number("position_error_at_force_step_mm", 3, " mm")),
+        ("peak position error after the step", number("peak_position_error_after_force_mm", 3, " mm")),
+        ("recovery time after the step", number("recovery_time_s", 3, " s")
+         if metrics.get("recovered") is not False else "not recovered"),
+        ("RMS torque", number("rms_torque_nm", 3, " N·m")),
+        ("peak torque", number("peak_torque_nm", 3, " N·m")),
+        ("limits exceeded", ", ".join(metrics["limits_exceeded"]) or "none"),
+        ("max cond(J)", number("max_jacobian_condition", 1)),
+        ("wall time", number("wall_time_s", 2, " s")),
+        ("real-time factor", number("real_time_factor", 3)),
+    ]
+    for name, value in rows:
+        table.add_row(name, value)
+    return table
+
+
+def _controller_choice():
+    from .sim.scenario import CONTROLLER_NAMES
+    return click.Choice(CONTROLLER_NAMES)
+
+
+@cli.command("run")
+@click.argument("scenario")
+@click.option("--controller", type=_controller_choice(), default=None,
+              help="Controller to run instead of the scenario's.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Output folder (default runs/<scenario name>).")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=None, help="Seed of every random draw.")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Override a scenario field by its dotted path, e.g. --set controller.kp=50 (repeatable).")
+@click.option("--figures/--no-figures", default=True, show_default=True, help="Write the PNG figures.")
+@click.option("--progress/--no-progress", default=True, show_default=True, help="Show a progress bar.")
+def run_command(scenario: str, controller, out_dir, seed, overrides, figures: bool, progress: bool) -> None:
+    """Run SCENARIO (builtin name or TOML path); write timeseries.csv, metrics.json, scenario.toml, figures.
+
+    Exit status 0 if the run completes, 1 if it stops on a numerical failure (the log up to there is kept),
+    2 on bad input.
+    """
+    from tqdm import tqdm
+
+    from .analysis.metrics import compute_metrics
+    from .analysis.outputs import METRICS, SCENARIO, TIMESERIES, OutputFolder, write_metrics, write_timeseries
+    from .sim.run import build_run, run_scenario
+    from .sim.scenario import load_scenario, scenario_to_toml
+    extra = list(overrides)
+    if controller is not None:
+        extra.append(f'controller.name="{controller}"')
+    if seed is not None:
+        extra.append(f"seed={seed}")
+    resolved = load_scenario(scenario, overrides=extra)
+    setup = build_run(resolved)
+    try:
+        folder = OutputFolder(out_dir if out_dir is not None else Path("runs") / resolved.name)
+    except OSError as exc:
+        raise UserError(f"--out: {exc}") from None
+    try:
+        folder.file(SCENARIO).write_text(scenario_to_toml(resolved))
+        bar = tqdm(total=round(resolved.duration_s, 6), unit="s sim", disable=not progress or None,
+                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]", leave=False)
+        last = [0.0]
+
+        def advance(t):
+            if t - last[0] >= 0.01 * resolved.duration_s or t >= resolved.duration_s:
+                bar.update(t - last[0])
+                last[0] = t
+
+        try:
+            result = run_scenario(resolved, progress=advance, setup=setup)
+        finally:
+            bar.close()
+        force = resolved.disturbances.force
+        metrics = compute_metrics(result, torque_limits=setup.robot.torque_limits, n_joints=setup.plant.n_joints,
+                                  force_start_s=force.start_s if force.enabled else None)
+        metrics.update(scenario=resolved.name, controller=resolved.controller.name, seed=resolved.seed,
+                       robot=resolved.robot, slope_deg=resolved.slope_deg)
+        write_timeseries(folder.file(TIMESERIES), result)
+        write_metrics(folder.file(METRICS), metrics)
+        if figures and result.time.size > 1:
+            from .analysis.plots import plot_all
+            events = [(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else []
+            plot_all(result, folder.staging, n_joints=setup.plant.n_joints,
+                     torque_limits=setup.robot.torque_limits, title=f"{resolved.name} / {resolved.controller.name}",
+                     events=events)
+        written = folder.commit()
+    except BaseException:
+        folder.discard()
+        raise
+    console = _console()
+    console.print(_summary_table(metrics, f"{resolved.name}: {resolved.controller.name}, seed {resolved.seed}, "
+                                          f"{resolved.slope_deg:g}° slope"))
+    console.print(f"wrote {len(written)} files to {folder.path}")
+    if result.failure is not None:
+        print(f"error: {result.failure} (log kept in {folder.path})", file=sys.stderr)
+        sys.exit(1)
 
 
 def main(argv: Optional[list[str]] = None) -> int:

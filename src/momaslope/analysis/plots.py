@@ -5,6 +5,7 @@ Matplotlib with the non-interactive Agg backend; every function writes one PNG a
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -46,7 +47,9 @@ def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limit
     axis.set_xlim(time[0], time[-1]) if len(time) > 1 else None
     axis.legend(loc="best", fontsize=8, ncol=min(len(labels), 6))
     _mark_events(axis, events)
-    figure.savefig(path, dpi=120)
+    with warnings.catch_warnings():  # very short runs: the legend may not fit; the figure is still written
+        warnings.simplefilter("ignore", UserWarning)
+        figure.savefig(path, dpi=120)
     plt.close(figure)
     return path
 

@@ -22,7 +22,7 @@ from ..robot import RobotDescription, load_robot
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .scenario import Scenario
 from .simulator import Result, SimulationSettings, simulate
-from .trajectory import TaskTrajectory
+from .trajectory import SampledReference, TaskTrajectory
 
 __all__ = ["RunSetup", "build_run", "run_scenario", "reference_chi", "reference_g",
            "build_neural_fuzzy_system", "step_halving_check"]
@@ -36,6 +36,7 @@ class RunSetup:
     robot: RobotDescription
     plant: SlopeModel
     trajectory: TaskTrajectory
+    reference: object
     controller: Controller
     disturbances: Disturbances
     settings: SimulationSettings
@@ -218,7 +219,10 @@ def build_run(scenario: Scenario) -> RunSetup:
             raise ScenarioError(f"field 'initial.joint_offset_deg' must hold {plant.n_joints} angles, "
                                 f"got {len(initial.joint_offset_deg)}")
         zeta0[5:] += np.radians(initial.joint_offset_deg)
-    return RunSetup(scenario=scenario, robot=robot, plant=plant, trajectory=trajectory, controller=controller,
+    reference = trajectory.reference if integration.reference_step_s == 0 else \
+        SampledReference(trajectory, integration.reference_step_s).reference
+    return RunSetup(scenario=scenario, robot=robot, plant=plant, trajectory=trajectory, reference=reference,
+                    controller=controller,
                     disturbances=disturbances, settings=settings, zeta0=zeta0, qdot0=np.zeros(n_q),
                     task_indices=rows)
 
@@ -226,7 +230,7 @@ def build_run(scenario: Scenario) -> RunSetup:
 def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = None) -> Result:
     """Build and simulate ``scenario``; the Result's metadata names the robot, controller and seed."""
     setup = setup or build_run(scenario)
-    result = simulate(setup.plant, setup.controller, setup.trajectory.reference, setup.disturbances,
+    result = simulate(setup.plant, setup.controller, setup.reference, setup.disturbances,
                       setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
                       controller_measures_force=scenario.controller.measured_force, progress=progress)
     result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,

@@ -144,6 +144,9 @@ class IntegrationSchema(_Strict):
     control_period_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 1e-4
     substeps: Annotated[int, Field(ge=1, le=1000)] = 1
     log_period_s: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.005
+    # The controller reads x_d, ẋ_d, ẍ_d from quintic Hermite segments through exact samples this far apart
+    # (0 = evaluate the exact reference every time; ~1e-9 m/s² difference at 2 ms, see SampledReference).
+    reference_step_s: Annotated[float, Field(ge=0, le=0.1, allow_inf_nan=False)] = 0.002
 
 
 class InitialSchema(_Strict):

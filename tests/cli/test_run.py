@@ -1,0 +1,94 @@
+"""`momaslope run` end to end on a reduced paper scenario, and `momaslope scenarios`."""
+
+import json
+
+import numpy as np
+import pytest
+
+from momaslope.analysis.plots import FIGURES
+from momaslope.cli import main
+
+from ..helpers import REDUCED
+
+SETS = [item for override in REDUCED for item in ("--set", override)]
+METRIC_KEYS = ["rms_position_error_mm", "max_position_error_mm", "rms_orientation_error_deg",
+               "max_orientation_error_deg", "position_error_at_end_mm", "recovery_time_s", "rms_torque_nm",
+               "peak_torque_nm", "wall_time_s", "real_time_factor"]
+
+
+def test_scenarios_lists_paper(capsys):
+    assert main(["scenarios"]) == 0
+    assert "paper" in capsys.readouterr().out
+
+
+def test_run_writes_every_file_and_is_reproducible(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "paper", "--out", str(out), "--no-progress", *SETS]) == 0
+    printed = capsys.readouterr().out
+    assert "RMS position error" in printed and "real-time factor" in printed
+    for name in ["timeseries.csv", "metrics.json", "scenario.toml", *FIGURES]:
+        assert (out / name).stat().st_size > 0, name
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in METRIC_KEYS:
+        assert key in metrics, key
+    assert metrics["status"] == "completed" and metrics["controller"] == "anfc"
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and "e_p_x" in header and "tau_4" in header
+    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    assert data.shape == (21, len(header))
+    # Rerunning the resolved scenario.toml gives the identical timeseries, bit for bit.
+    again = tmp_path / "again"
+    assert main(["run", str(out / "scenario.toml"), "--out", str(again), "--no-progress", "--no-figures"]) == 0
+    assert (again / "timeseries.csv").read_bytes() == (out / "timeseries.csv").read_bytes()
+    assert not list(again.glob(".momaslope-partial-*"))
+
+
+def test_controller_and_seed_options(tmp_path, capsys):
+    out = tmp_path / "pid"
+    assert main(["run", "paper", "--controller", "pid", "--seed", "5", "--out", str(out), "--no-progress",
+                 "--no-figures", *SETS]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert (metrics["controller"], metrics["seed"]) == ("pid", 5)
+    assert "seed = 5" in (out / "scenario.toml").read_text()
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["run", "nope"], "unknown scenario 'nope'"),
+    (["run", "paper", "--controller", "fuzzy"], "'--controller'"),
+    (["run", "paper", "--set", "slope_deg=80"], "field 'slope_deg'"),
+    (["run", "paper", "--set", "controller.kpp=1"], "field 'controller.kpp' is not a known key"),
+    (["run", "paper", "--set", "oops"], "expected key.path=value"),
+    (["run", "paper", "--seed", "-1"], "'--seed'"),
+])
+def test_bad_input_one_line_exit_2_and_folder_untouched(tmp_path, capsys, argv, fragment):
+    out = tmp_path / "keep"
+    out.mkdir()
+    (out / "timeseries.csv").write_text("precious")
+    assert main([*argv, "--out", str(out), "--no-progress"]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], captured.err
+    assert (out / "timeseries.csv").read_text() == "precious"
+    assert sorted(path.name for path in out.iterdir()) == ["timeseries.csv"]
+
+
+def test_unwritable_output_folder(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["run", "paper", "--out", str(blocker / "sub"), "--no-progress", *SETS]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --out: output folder") and "\n" not in err
+
+
+def test_numerical_failure_exits_1_and_keeps_the_log(tmp_path, capsys):
+    out = tmp_path / "fail"
+    (out).mkdir()
+    (out / "notes.txt").write_text("mine")
+    status = main(["run", "paper", "--controller", "pid", "--out", str(out), "--no-progress", "--no-figures",
+                   *SETS, "--set", "integration.control_period_s=1e-4"])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "error: simulation stopped at t =" in err and "log kept in" in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "diverged" and metrics["failure_time_s"] > 0
+    assert (out / "timeseries.csv").exists() and (out / "notes.txt").read_text() == "mine"

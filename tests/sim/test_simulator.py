@@ -1,0 +1,70 @@
+"""The closed loop: reproducibility, step halving, sampled vs continuous, numerical failure keeps the log."""
+
+import numpy as np
+import pytest
+
+from momaslope.sim.run import build_run, run_scenario, step_halving_check
+from momaslope.sim.scenario import load_scenario
+
+from ..helpers import REDUCED
+
+
+def run(*overrides):
+    return run_scenario(load_scenario("paper", overrides=REDUCED + list(overrides)))
+
+
+def test_same_seed_same_run_other_seed_other_noise():
+    first, second, other = run("controller.name=pid"), run("controller.name=pid"), run("controller.name=pid", "seed=2")
+    assert first.status == "completed"
+    assert first.columns.keys() == second.columns.keys()
+    for name in first.columns:
+        np.testing.assert_array_equal(first.columns[name], second.columns[name])
+    assert not np.array_equal(first.columns["tau_dist_1"], other.columns["tau_dist_1"])
+
+
+def test_logs_cover_the_run_and_name_every_signal():
+    result = run("controller.name=anfc")
+    assert result.status == "completed"
+    np.testing.assert_allclose(result.time, np.arange(21) * 0.001, atol=1e-12)
+    for name in ["x_m", "q4", "dphi_L", "p_x", "p_x_d", "e_euler_psi", "de_p_z", "tau_L", "tau_dist_4",
+                 "f_ext_x", "jacobian_condition", "ctrl_gamma_0", "ctrl_g_hat_5"]:
+        assert name in result.columns, name
+    # The step force switches on at 0.01 s.
+    assert result.columns["f_ext_x"][9] == 0.0 and result.columns["f_ext_x"][10] == 20.0
+
+
+def test_halving_the_step_changes_little():
+    scenario = load_scenario("paper", overrides=REDUCED + ["controller.name=pid"])
+    check = step_halving_check(scenario)
+    assert check["status"] == "completed"
+    assert check["position_change_mm"] < 1e-4 and check["orientation_change_deg"] < 1e-4
+
+
+def test_continuous_mode_agrees_with_a_fast_sampled_controller():
+    sampled = run("controller.name=pid")
+    continuous = run("controller.name=pid", "integration.mode=continuous")
+    assert continuous.status == "completed"
+    difference = np.abs(sampled.block("e_", ["p_x", "p_y", "p_z"]) - continuous.block("e_", ["p_x", "p_y", "p_z"]))
+    assert difference.max() < 2e-5  # m; a ZOH at 10 µs vs the controller inside the ODE
+
+
+def test_continuous_mode_runs_the_anfc_with_its_adaptation_in_the_ode():
+    result = run("controller.name=anfc", "integration.mode=continuous", "duration_s=0.005")
+    assert result.status == "completed"
+    assert np.isfinite(result.columns["ctrl_g_hat_0"]).all()
+
+
+def test_too_long_control_period_diverges_with_time_and_cause_and_keeps_the_log():
+    result = run("controller.name=pid", "integration.control_period_s=1e-4")
+    assert result.status == "diverged"
+    assert 0 < result.failure.time_s < 0.02
+    assert "runaway" in result.failure.cause or "non-finite" in result.failure.cause
+    assert result.time.size >= 1 and result.time[-1] <= result.failure.time_s
+    assert "simulation stopped at t =" in str(result.failure)
+
+
+@pytest.mark.parametrize("controller", ["anfc", "pid", "computed-torque", "sliding-mode"])
+def test_every_controller_builds_from_the_scenario(controller):
+    setup = build_run(load_scenario("paper", overrides=REDUCED + [f"controller.name={controller}"]))
+    assert setup.controller.get_state().ndim == 1
+    np.testing.assert_allclose(setup.plant.pose(setup.zeta0), setup.trajectory.reference(0.0).pose, atol=1e-12)
