@@ -168,7 +168,8 @@ def test_reset_restores_the_initial_state(stub, hand_case, rng):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(k_p=-1.0), "k_p must be > 0"), (dict(k_p=np.ones(5)), "k_p must be a scalar or have shape \\(6,\\)"),
     (dict(k_i=-0.1), "k_i must be >= 0"), (dict(lam=0.0), "lam must be > 0"),
-    (dict(k_eps=[1, 1, 1, 1, 1, -1]), "k_eps must be >= 0"), (dict(boundary_layer=np.inf), "boundary_layer must be finite"),
+    (dict(k_eps=[1, 1, 1, 1, 1, -1]), "k_eps must be >= 0"),
+    (dict(boundary_layer=np.inf), "boundary_layer must be finite"),
     (dict(gamma_w=-0.2), "gamma_w must be >= 0"), (dict(gamma_center=np.nan), "gamma_center must be finite"),
     (dict(gamma_sigma="fast"), "gamma_sigma must be a real number"),
     (dict(measured_force=1), "measured_force must be True or False"),

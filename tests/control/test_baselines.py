@@ -9,6 +9,8 @@ from momaslope.control.base import Reference
 from momaslope.control.baselines import ComputedTorque, SlidingMode, TaskSpacePID, scaled_robot
 from momaslope.control.errors import pose_error
 
+from ..helpers import robot_with_arm
+
 # ----------------------------------------------------------------------------- shared closed-loop harness
 SLOPE_DEG = 30.0
 Q0 = np.array([0.0, 0.0, 0.0, 0.8, 0.3, 0.4])        # φ_L, φ_R, q1..q4: cond(J) ≈ 47, θ ≈ 1.52 rad
@@ -249,6 +251,23 @@ def test_computed_torque_law_is_task_space_model_plus_pid(plant):
         np.testing.assert_allclose(out.tau, sum(out.signals[k] for k in ("tau_g", "tau_sgn", "tau_p", "tau_i",
                                                                          "tau_force")), atol=1e-10)
     assert ComputedTorque(plant, mass_scale=0.7).name == "computed_torque_mass0.7"
+
+
+@pytest.mark.parametrize("make", [
+    lambda model, rows: TaskSpacePID(model, task_indices=rows),
+    lambda model, rows: ComputedTorque(model, mass_scale=1.2, task_indices=rows),
+    lambda model, rows: SlidingMode(model, task_indices=rows)], ids=["pid", "computed_torque", "sliding_mode"])
+def test_baselines_on_a_3_dof_arm_with_task_indices(make):
+    model = SlopeModel(robot_with_arm(3), SLOPE_DEG)
+    rows = (0, 1, 2, 3, 4)
+    with pytest.raises(ValueError, match="task_indices is required for an arm with n = 3 joints"):
+        make(model, None)
+    controller = make(model, rows)
+    zeta = np.concatenate([np.zeros(5), [0.0, 0.8, 0.3]])
+    ref = Reference(model.pose(zeta) + 0.01, np.zeros(6), np.zeros(6))
+    out = controller.compute(0.0, zeta, np.full(model.n_q, 0.1), ref, 1e-3)
+    assert out.tau.shape == (5,) and np.all(np.isfinite(out.tau))
+    assert out.signals["gamma"].shape == (5,) and out.signals["e"].shape == (6,)
 
 
 # --------------------------------------------------------------------------- closed loop, builtin robot

@@ -165,20 +165,27 @@ class SlidingMode(_TaskSpaceController):
 
         τ = Jᵀ·{−K_s·sat(γ/Φ) − K_P·γ} − Jᵀ·F_ext,   sat(y) = clip(y, −1, 1)
 
-    (Φ = 0: sat(γ/Φ) is sgn(γ)). The classical robust law (Slotine & Li, ch. 7) in the task space of
-    Liu & Li: the switching term dominates the bounded g of eq. (12) outside the layer |γ| ≤ Φ, inside
-    it the law is a high-gain proportional feedback (K_s/Φ + K_P), so γ stays O(Φ·|g|/K_s). Stateless.
+    (Φ = 0: sat(γ/Φ) is sgn(γ)). The classical robust law (Slotine & Li, *Applied Nonlinear Control*,
+    ch. 7) in the task space of Liu & Li: outside the layer |γ| ≤ Φ the switching term K_s opposes the
+    bounded g of eq. (12); inside it the law is a proportional feedback of gain K_P + K_s/Φ. Stateless.
 
     Parameters
     ----------
     model : kinematics provider (``pose``, ``jacobian``, ``n_q``, ``n_zeta``), e.g. a SlopeModel.
-    k_s : switching gain K_s ≥ 0 (N, N·m per rad), scalar or (m,); default 20.
-    boundary_layer : Φ ≥ 0 (m/s, rad/s), scalar or (m,); default 0.1.
-    k_p : K_P > 0, scalar or (m,); default 100 (as the ANFC). lam : Λ > 0; default 2.
+    k_s : switching gain K_s ≥ 0 (N on position rows, N·m/rad on Euler rows), scalar or (m,); default 50,
+        the order of the task-space gravity Ḡ of the builtin robot on a 30° slope (≈ 25–140 N on the
+        position rows, ≈ 40 on θ).
+    boundary_layer : Φ ≥ 0 (m/s, rad/s), scalar or (m,); default 0.5, so that K_s/Φ = 100 = K_P.
+    k_p : K_P > 0, scalar or (m,); default 100 (as the ANFC). lam : Λ > 0 (1/s); default 2.
     measured_force, task_indices : as for :class:`~momaslope.control.anfc.ANFC`.
 
     Notes
     -----
+    Inside the layer the loop gain is K_P + K_s/Φ (200 with the defaults), twice the PID's: a sampled
+    controller needs half the PID's control period (< 8·10⁻⁶ s with the defaults on the builtin robot).
+    At longer periods the saturation bounds the instability to a limit cycle of |γ| ≈ Φ: the errors stay
+    small but τ chatters at the sampling rate.
+
     Signals: ``x``, ``x_dot``, ``e``, ``e_dot`` (6,); ``gamma`` (m,); ``tau`` (n+2,) and its parts
     ``tau_s`` = −JᵀK_s sat(γ/Φ), ``tau_p`` = −JᵀK_Pγ, ``tau_force`` (n+2,), which sum to it.
     """
@@ -186,7 +193,7 @@ class SlidingMode(_TaskSpaceController):
     name = "sliding_mode"
     _use_integral = False
 
-    def __init__(self, model, *, k_s=20.0, boundary_layer=0.1, k_p=100.0, lam=2.0,
+    def __init__(self, model, *, k_s=50.0, boundary_layer=0.5, k_p=100.0, lam=2.0,
                  measured_force: bool = False, task_indices=None):
         super().__init__(model, k_p=k_p, k_i=0.0, lam=lam, k_eps=0.0, boundary_layer=boundary_layer,
                          measured_force=measured_force, task_indices=task_indices)
