@@ -78,11 +78,10 @@ def check_model_command(robot: str, slope: float, seed: int, samples: int) -> No
 def scenarios_command() -> None:
     """List the builtin scenarios."""
     from .sim.scenario import builtin_scenarios, load_scenario
-    table = Table("name", "robot", "slope (deg)", "duration (s)", "controller", "description")
+    table = Table("name", "controller", "description")
     for name in builtin_scenarios():
         scenario = load_scenario(name)
-        table.add_row(name, scenario.robot, f"{scenario.slope_deg:g}", f"{scenario.duration_s:g}",
-                      scenario.controller.name, scenario.description)
+        table.add_row(name, scenario.controller.name, scenario.description)
     _console().print(table)
 
 

@@ -87,3 +87,27 @@ def test_resolved_toml_round_trips(tmp_path):
     again = load_scenario(path)
     assert again == scenario
     assert again.seed == 7 and again.controller.kp == [1, 2, 3, 4, 5, 6]
+
+
+def test_base_scenario_is_deep_merged(tmp_path):
+    child = tmp_path / "child.toml"
+    child.write_text('base = "paper"\nname = "child"\nslope_deg = 10.0\n[controller.anfc]\nn_rules = 50\n')
+    scenario = load_scenario(child)
+    assert (scenario.name, scenario.slope_deg, scenario.controller.anfc.n_rules) == ("child", 10.0, 50)
+    assert scenario.controller.anfc.gamma_w == 0.2 and scenario.duration_s == 12.0  # from the base
+    grandchild = tmp_path / "grandchild.toml"
+    grandchild.write_text('base = "child.toml"\nname = "grandchild"\n')
+    assert load_scenario(grandchild).slope_deg == 10.0
+    loop = tmp_path / "loop.toml"
+    loop.write_text('base = "loop.toml"\nname = "loop"\n')
+    with pytest.raises(ScenarioError, match="makes a cycle"):
+        load_scenario(loop)
+
+
+def test_paper_no_prior_differs_only_in_the_initialisation():
+    paper, no_prior = load_scenario("paper").to_dict(), load_scenario("paper-no-prior").to_dict()
+    assert no_prior["controller"]["anfc"].pop("initialization") == "evenly-spaced"
+    paper["controller"]["anfc"].pop("initialization")
+    for key in ("name", "description"):
+        paper.pop(key), no_prior.pop(key)
+    assert paper == no_prior

@@ -298,20 +298,18 @@ def apply_overrides(data: dict, overrides: list[str], *, source: str = "--set") 
     return data
 
 
-def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = None) -> Scenario:
-    """Load a builtin scenario by name or a scenario TOML file by path, apply overrides, validate.
-
-    Raises
-    ------
-    ScenarioError
-        Unknown name, unreadable or malformed file, unknown key, value out of range.
-    """
+def _read_document(name_or_path: str | Path, *, relative_to: Path | None = None,
+                   chain: tuple = ()) -> tuple[dict, str]:
+    """Parse a scenario document, resolving ``base = "<scenario>"`` by deep-merging it over its base."""
     text_name = str(name_or_path)
     if text_name in builtin_scenarios():
         source = f"builtin:{text_name}"
         text = (resources.files(_DATA) / f"{text_name}.toml").read_text(encoding="utf-8")
+        folder = None
     else:
         path = Path(name_or_path)
+        if relative_to is not None and not path.is_absolute():
+            path = relative_to / path
         if path.suffix != ".toml" and not path.exists():
             raise ScenarioError(f"unknown scenario '{text_name}': give a builtin name "
                                 f"({', '.join(builtin_scenarios())}) or a path to a .toml file")
@@ -322,10 +320,44 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
             raise ScenarioError(f"scenario {path}: cannot be read ({exc.strerror or exc})") from None
         except UnicodeDecodeError:
             raise ScenarioError(f"scenario {path}: is not UTF-8 text") from None
+        folder = path.parent
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"scenario {source}: is not valid TOML ({exc})") from None
+    base = data.pop("base", None)
+    if base is None:
+        return data, source
+    if not isinstance(base, str) or not base:
+        raise ScenarioError(f"scenario {source}: field 'base' must name a scenario (builtin name or path)")
+    if source in chain:
+        raise ScenarioError(f"scenario {source}: field 'base' makes a cycle ({' -> '.join(chain + (source,))})")
+    base_data, _ = _read_document(base, relative_to=folder, chain=chain + (source,))
+    return _merge(base_data, data), source
+
+
+def _merge(base: dict, top: dict) -> dict:
+    merged = copy.deepcopy(base)
+    for key, value in top.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = None) -> Scenario:
+    """Load a builtin scenario by name or a scenario TOML file by path, apply overrides, validate.
+
+    A file may start from another scenario with ``base = "paper"`` (a builtin name, or a path relative
+    to the file): its tables are deep-merged over the base's, key by key.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown name, unreadable or malformed file, unknown key, value out of range.
+    """
+    data, source = _read_document(name_or_path)
     if overrides:
         data = apply_overrides(data, overrides)
     return scenario_from_dict(data, source=source)
