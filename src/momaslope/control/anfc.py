@@ -7,10 +7,10 @@ system, the ∫γ state and the split of τ into named parts) lives in :class:`_
 baselines in :mod:`momaslope.control.baselines` reuse.
 
 Sampling (measured on the builtin robot, 30° slope): the fastest closed-loop mode of these laws is
-≈ K_P/M̄_min; with the paper's K_P = 100 on the ψ row and the wrist-roll inertia 8·10⁻⁴ kg·m² it is
+≈ K_P/λ_min(M̄); with the paper's K_P = 100 on the ψ row and the wrist-roll inertia 8·10⁻⁴ kg·m² it is
 1.25·10⁵ 1/s. A sampled (zero-order-hold) controller is then stable only for a control period
-T < 2/1.25·10⁵ = 1.6·10⁻⁵ s (1.5·10⁻⁵ stable, 1.7·10⁻⁵ diverges), and explicit RK4 in continuous mode needs
-a step h < 2.8/1.25·10⁵ ≈ 2.2·10⁻⁵ s. Both scale as 1/K_P.
+T < 2/1.25·10⁵ = 1.6·10⁻⁵ s (ANFC, PID, computed torque: 1.5·10⁻⁵ stable, 1.7·10⁻⁵ diverges), and explicit
+RK4 in continuous mode needs a step h < 2.8/1.25·10⁵ ≈ 2.2·10⁻⁵ s. Both scale as 1/K_P.
 """
 
 from __future__ import annotations
