@@ -94,8 +94,8 @@ class ComputedTorqueSchema(_Strict):
 class SlidingModeSchema(_Strict):
     """``[controller.sliding_mode]``: switching gain K_s and boundary layer Φ of the saturation."""
 
-    switching_gain: NonNegative = 20.0
-    boundary_layer: Positive = 0.05
+    switching_gain: NonNegative = 50.0
+    boundary_layer: Positive = 2.0
 
 
 class ControllerSchema(_Strict):
