@@ -1,0 +1,863 @@
+"""Numba kernels of the constrained plant, eqs. (1), (2), (5)–(7) of Liu & Li, for compiled simulation loops.
+
+Why: the paper scenario needs a control period of ~1e-5 s (1.2 million RK4 steps for 12 s); the Pinocchio path
+of :class:`~momaslope.model.SlopeModel` costs ~46 µs per forward-dynamics call, mostly Python overhead. The
+kernels here compute the same quantities from plain float64/int64 arrays and can be called from other
+``@njit`` code without touching Python.
+
+Method (Featherstone, *Rigid Body Dynamics Algorithms*, chs. 5–6, in "ground coordinates" as Pinocchio's own
+CRBA does): every spatial quantity is expressed in the slope frame S at its origin O_S, as a 6-vector
+``[linear, angular]`` (Pinocchio's order). One pass computes each joint's placement ᴼMᵢ, its motion subspace
+ᴼSᵢ and its body's spatial inertia Iᵢ in S; then
+
+* RNEA: vᵢ = v_λ + Sᵢζ̇ᵢ, aᵢ = a_λ + Sᵢζ̈ᵢ + vᵢ×Sᵢζ̇ᵢ with a_root = −g, fᵢ = Iᵢaᵢ + vᵢ×*Iᵢvᵢ, f_λ += fᵢ,
+  τᵢ = Sᵢᵀfᵢ: the rigid-body side M(ζ)ζ̈ + V(ζ, ζ̇)ζ̇ + G(ζ) of eq. (6);
+* CRBA: composite inertias Iᶜᵢ = Iᵢ + Σ_children Iᶜ, M_ji = M_ij = Sⱼᵀ Iᶜᵢ Sᵢ for j an ancestor of i (or i);
+* eq. (7): S̄ᵀMS̄ q̈ = τ + JᵀF_ext − S̄ᵀ(M·dS̄/dt·q̇ + Vζ̇ + G), using S̄ᵀB = I and S̄ᵀ(∂x/∂ζ)ᵀ = Jᵀ (F_ext as
+  in :mod:`~momaslope.model.slope_model`), solved by Cholesky.
+
+The chain is a tree (the wheels and the arm branch off the platform joint). Joints are numbered in ζ order,
+parents before children, one coordinate per joint (ζᵢ belongs to joint i). Joint type codes: 0, 1, 2 =
+prismatic along x, y, z of the joint frame; 3, 4, 5 = revolute about x, y, z.
+
+Data layout. The kernels take few, flat arrays, because Numba reference-counts every array passed to a
+call with an atomic operation (passing a namedtuple of 37 arrays to each helper made one RK4 step 2.5 times slower).
+``nj`` = n + 5 joints; rotations are stored row-major (9 values).
+
+* :class:`ModelParams` (read-only):
+
+  - ``joint_index`` (nj, 3) int64 — columns ``PARENT`` (−1 for the root), ``JOINT_TYPE``, ``EE_SUPPORT``
+    (1 if the joint moves the end-effector, i.e. is the last joint or one of its ancestors);
+  - ``joint_data`` (nj, 25) float64 — ``JD_ROTATION`` (9) and ``JD_TRANSLATION`` (3, m): the joint's
+    placement in its parent's frame (Pinocchio ``jointPlacements``); ``JD_MASS`` m (kg), ``JD_FIRST_MOMENT``
+    h = m·c (3, kg·m; c the COM in the joint frame) and ``JD_INERTIA`` (9, kg·m²) the rotational inertia
+    about the joint-frame origin, I_c − m[c]×²: the ten parameters of the body's spatial inertia;
+  - ``constants`` (26,) float64 — ``C_GRAVITY`` g in S (3, m/s²), ``C_ROTATION_BASE_SLOPE`` ᴮR_S = Ry(−θs)
+    (9), ``C_EE_ROTATION`` (9) and ``C_EE_TRANSLATION`` (3, m): the end-effector frame (DH frame n) in the
+    last joint's frame; ``C_WHEEL_RADIUS`` r_f and ``C_TRACK`` d_m (m).
+
+* :class:`Workspace` (scratch; one per thread): ``joints`` (nj, 78 + nj + nq) per-joint rows (columns
+  ``W_*``: placement in S, ᴼSᵢ, inertia in S, composite inertia, v, a, f, ζ̇ᵢ, (dS̄/dt·q̇)ᵢ, RNEA τᵢ, column i
+  of ∂x/∂ζ, column i of J (i < nq), row i of M, row i of S̄ᵀMS̄ (i < nq)); ``system`` (38,) (pose, end-effector
+  placement, S(ξ), 3×3 scratch); ``stages`` (6, 2n+7) (RK4 k1..k4, stage state, argument buffer).
+
+Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns them, and
+allocates nothing. Kernels assume valid, C-contiguous float64 inputs of the right sizes (checked by the
+:class:`CompiledModel` methods, not inside the kernels). A compiled caller passes the two namedtuples as
+ordinary arguments::
+
+    compiled = CompiledModel.from_model(slope_model)
+    params, work = compiled.params, compiled.workspace()
+
+    @njit
+    def run(params, work, state, tau, f_ext, dt, n_steps):
+        for _ in range(n_steps):
+            rk4_step(params, work, state, tau, f_ext, dt, state)   # in place
+        return state
+
+State of the plant: ``state = [ζ (n+5), q̇ (n+2)]`` (2n + 7,). Units SI, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ..errors import ModelError
+
+__all__ = ["ModelParams", "Workspace", "CompiledModel", "make_workspace", "JOINT_TYPE_CODES",
+           "mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "pose_and_jacobian",
+           "jacobian_dot_times_qdot"]
+
+#: Pinocchio joint model → type code (axis index 0/1/2 = x/y/z; +3 for revolute).
+JOINT_TYPE_CODES = {"JointModelPX": 0, "JointModelPY": 1, "JointModelPZ": 2,
+                    "JointModelRX": 3, "JointModelRY": 4, "JointModelRZ": 5}
+
+# params.joint_index columns
+PARENT, JOINT_TYPE, EE_SUPPORT = 0, 1, 2
+# params.joint_data columns
+JD_ROTATION, JD_TRANSLATION, JD_MASS, JD_FIRST_MOMENT, JD_INERTIA, JD_WIDTH = 0, 9, 12, 13, 16, 25
+# params.constants entries
+C_GRAVITY, C_ROTATION_BASE_SLOPE, C_EE_ROTATION, C_EE_TRANSLATION = 0, 3, 12, 21
+C_WHEEL_RADIUS, C_TRACK, C_SIZE = 24, 25, 26
+# work.joints columns; the last two blocks have nj and nq columns
+W_ROTATION = 0           # ᴼRᵢ (9)
+W_TRANSLATION = 9        # ᴼpᵢ (3)
+W_SUBSPACE = 12          # ᴼSᵢ at O_S (6)
+W_FIRST_MOMENT = 18      # body first moment in S about O_S (3)
+W_INERTIA = 21           # body rotational inertia in S about O_S (9)
+W_COMPOSITE_MASS = 30    # CRBA composite body (1 + 3 + 9); W_COMPOSITE_INERTIA doubles as 3×3 scratch
+W_COMPOSITE_FIRST_MOMENT = 31
+W_COMPOSITE_INERTIA = 34
+W_VELOCITY = 43          # spatial velocity at O_S (6)
+W_ACCELERATION = 49      # spatial acceleration at O_S (6)
+W_FORCE = 55             # spatial force at O_S (6)
+W_ZETA_DOT = 61          # ζ̇ᵢ
+W_ZETA_ACC = 62          # ζ̈ᵢ used by the RNEA (dS̄/dt·q̇ in forward dynamics)
+W_BIAS = 63              # RNEA τᵢ
+W_GRADIENT = 64          # column i of ∂x/∂ζ (6)
+W_JACOBIAN = 70          # column i of J (6), i < nq
+W_MASS_NULL = 76         # row i of M[:, :5]·S(ξ) (2)
+W_MASS = 78              # row i of M (nj), then row i of S̄ᵀMS̄ (nq)
+# work.system entries
+S_POSE, S_EE_ROTATION, S_EE_TRANSLATION, S_INV_SIN_THETA, S_NULL, S_SIZE = 0, 6, 15, 18, 19, 29
+
+ModelParams = namedtuple("ModelParams", ["joint_index", "joint_data", "constants"])
+Workspace = namedtuple("Workspace", ["joints", "system", "stages"])
+
+
+def make_workspace(n_joints: int) -> Workspace:
+    """Fresh scratch arrays for a model with ``n_joints`` arm joints."""
+    nj = n_joints + 5
+    nq = n_joints + 2
+    return Workspace(np.zeros((nj, W_MASS + nj + nq)), np.zeros(S_SIZE), np.zeros((6, nj + nq)))
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+@njit(cache=True)
+def _null_space(constants, system, phi_m):
+    """S(ξ) (5×2) of eq. (4), row-major into system[S_NULL:]."""
+    r, d = constants[C_WHEEL_RADIUS], constants[C_TRACK]
+    c, s = math.cos(phi_m), math.sin(phi_m)
+    system[S_NULL + 0] = 0.5 * r * c
+    system[S_NULL + 1] = 0.5 * r * c
+    system[S_NULL + 2] = 0.5 * r * s
+    system[S_NULL + 3] = 0.5 * r * s
+    system[S_NULL + 4] = -r / d
+    system[S_NULL + 5] = r / d
+    system[S_NULL + 6] = 1.0
+    system[S_NULL + 7] = 0.0
+    system[S_NULL + 8] = 0.0
+    system[S_NULL + 9] = 1.0
+
+
+@njit(cache=True)
+def _zeta_rates(constants, joints, system, state, nz):
+    """S(ξ), ζ̇ = S̄q̇ and dS̄/dt·q̇ (eq. 5) for state = [ζ, q̇]; ζ̇ into W_ZETA_DOT, dS̄/dt·q̇ into W_ZETA_ACC."""
+    phi_m = state[2]
+    _null_space(constants, system, phi_m)
+    q0, q1 = state[nz], state[nz + 1]
+    for k in range(5):
+        joints[k, W_ZETA_DOT] = system[S_NULL + 2 * k] * q0 + system[S_NULL + 2 * k + 1] * q1
+        joints[k, W_ZETA_ACC] = 0.0
+    for i in range(5, nz):
+        joints[i, W_ZETA_DOT] = state[nz + i - 3]
+        joints[i, W_ZETA_ACC] = 0.0
+    # only the first two rows of S depend on φ_m
+    r, d = constants[C_WHEEL_RADIUS], constants[C_TRACK]
+    wheel = 0.5 * r * (r / d * (q1 - q0)) * (q0 + q1)
+    joints[0, W_ZETA_ACC] = -math.sin(phi_m) * wheel
+    joints[1, W_ZETA_ACC] = math.cos(phi_m) * wheel
+
+
+@njit(cache=True)
+def _placements(joint_index, joint_data, joints, zeta, with_inertia):
+    """ᴼMᵢ = ᴼM_λ·placementᵢ·jointᵢ(ζᵢ), ᴼSᵢ and (``with_inertia``) the body inertias in S, for every joint.
+
+    ᴼSᵢ = (ᴼRᵢeₖ, 0) for a prismatic joint along eₖ, (ᴼpᵢ × ᴼRᵢeₖ, ᴼRᵢeₖ) for a revolute one. Inertia in S
+    about O_S from (m, h, I) in joint frame i with R = ᴼRᵢ, p = ᴼpᵢ, h̃ = Rh:
+    h' = h̃ + m p, I' = R I Rᵀ − p h̃ᵀ − h̃ pᵀ + (2 h̃·p + m p·p)𝟙 − m p pᵀ.
+    """
+    for i in range(joint_index.shape[0]):
+        lam = joint_index[i, PARENT]
+        if lam < 0:
+            for a in range(3):
+                for b in range(3):
+                    joints[i, W_ROTATION + 3 * a + b] = joint_data[i, JD_ROTATION + 3 * a + b]
+                joints[i, W_TRANSLATION + a] = joint_data[i, JD_TRANSLATION + a]
+        else:
+            for a in range(3):
+                r0 = joints[lam, W_ROTATION + 3 * a]
+                r1 = joints[lam, W_ROTATION + 3 * a + 1]
+                r2 = joints[lam, W_ROTATION + 3 * a + 2]
+                for b in range(3):
+                    joints[i, W_ROTATION + 3 * a + b] = (r0 * joint_data[i, JD_ROTATION + b]
+                                                         + r1 * joint_data[i, JD_ROTATION + 3 + b]
+                                                         + r2 * joint_data[i, JD_ROTATION + 6 + b])
+                joints[i, W_TRANSLATION + a] = (r0 * joint_data[i, JD_TRANSLATION]
+                                                + r1 * joint_data[i, JD_TRANSLATION + 1]
+                                                + r2 * joint_data[i, JD_TRANSLATION + 2]
+                                                + joints[lam, W_TRANSLATION + a])
+        q = zeta[i]
+        code = joint_index[i, JOINT_TYPE]
+        if code < 3:
+            for a in range(3):
+                axis = joints[i, W_ROTATION + 3 * a + code]
+                joints[i, W_TRANSLATION + a] += q * axis
+                joints[i, W_SUBSPACE + a] = axis
+                joints[i, W_SUBSPACE + 3 + a] = 0.0
+        else:
+            k = code - 3
+            k1 = (k + 1) % 3
+            k2 = (k + 2) % 3
+            c, s = math.cos(q), math.sin(q)
+            for a in range(3):  # columns of ᴼR·Rot_k(q)
+                c1 = joints[i, W_ROTATION + 3 * a + k1]
+                c2 = joints[i, W_ROTATION + 3 * a + k2]
+                joints[i, W_ROTATION + 3 * a + k1] = c * c1 + s * c2
+                joints[i, W_ROTATION + 3 * a + k2] = -s * c1 + c * c2
+            ax = joints[i, W_ROTATION + k]
+            ay = joints[i, W_ROTATION + 3 + k]
+            az = joints[i, W_ROTATION + 6 + k]
+            px, py, pz = joints[i, W_TRANSLATION], joints[i, W_TRANSLATION + 1], joints[i, W_TRANSLATION + 2]
+            joints[i, W_SUBSPACE] = py * az - pz * ay
+            joints[i, W_SUBSPACE + 1] = pz * ax - px * az
+            joints[i, W_SUBSPACE + 2] = px * ay - py * ax
+            joints[i, W_SUBSPACE + 3] = ax
+            joints[i, W_SUBSPACE + 4] = ay
+            joints[i, W_SUBSPACE + 5] = az
+        if not with_inertia:
+            continue
+        m = joint_data[i, JD_MASS]
+        for a in range(3):  # h̃ = R h into W_FIRST_MOMENT; I Rᵀ into the composite-inertia slot (scratch)
+            total = 0.0
+            for b in range(3):
+                total += joints[i, W_ROTATION + 3 * a + b] * joint_data[i, JD_FIRST_MOMENT + b]
+                joints[i, W_COMPOSITE_INERTIA + 3 * a + b] = (
+                    joint_data[i, JD_INERTIA + 3 * a] * joints[i, W_ROTATION + 3 * b]
+                    + joint_data[i, JD_INERTIA + 3 * a + 1] * joints[i, W_ROTATION + 3 * b + 1]
+                    + joint_data[i, JD_INERTIA + 3 * a + 2] * joints[i, W_ROTATION + 3 * b + 2])
+            joints[i, W_FIRST_MOMENT + a] = total
+        diag = 0.0
+        for a in range(3):
+            p_a = joints[i, W_TRANSLATION + a]
+            diag += 2.0 * joints[i, W_FIRST_MOMENT + a] * p_a + m * p_a * p_a
+        for a in range(3):
+            p_a = joints[i, W_TRANSLATION + a]
+            h_a = joints[i, W_FIRST_MOMENT + a]
+            for b in range(3):
+                p_b = joints[i, W_TRANSLATION + b]
+                value = (joints[i, W_ROTATION + 3 * a] * joints[i, W_COMPOSITE_INERTIA + b]
+                         + joints[i, W_ROTATION + 3 * a + 1] * joints[i, W_COMPOSITE_INERTIA + 3 + b]
+                         + joints[i, W_ROTATION + 3 * a + 2] * joints[i, W_COMPOSITE_INERTIA + 6 + b])
+                value -= p_a * joints[i, W_FIRST_MOMENT + b] + h_a * p_b + m * p_a * p_b
+                if a == b:
+                    value += diag
+                joints[i, W_INERTIA + 3 * a + b] = value
+        for a in range(3):
+            joints[i, W_FIRST_MOMENT + a] += m * joints[i, W_TRANSLATION + a]
+
+
+@njit(cache=True)
+def _motion(joint_index, constants, joints, gravity_sign):
+    """vᵢ = v_λ + Sᵢζ̇ᵢ, aᵢ = a_λ + Sᵢζ̈ᵢ + vᵢ×(Sᵢζ̇ᵢ), with a_root = (−gravity_sign·g, 0)."""
+    for i in range(joint_index.shape[0]):
+        lam = joint_index[i, PARENT]
+        qd = joints[i, W_ZETA_DOT]
+        qdd = joints[i, W_ZETA_ACC]
+        if lam < 0:
+            for a in range(3):
+                joints[i, W_VELOCITY + a] = joints[i, W_SUBSPACE + a] * qd
+                joints[i, W_VELOCITY + 3 + a] = joints[i, W_SUBSPACE + 3 + a] * qd
+                joints[i, W_ACCELERATION + a] = (-gravity_sign * constants[C_GRAVITY + a]
+                                                 + joints[i, W_SUBSPACE + a] * qdd)
+                joints[i, W_ACCELERATION + 3 + a] = joints[i, W_SUBSPACE + 3 + a] * qdd
+        else:
+            for a in range(6):
+                joints[i, W_VELOCITY + a] = joints[lam, W_VELOCITY + a] + joints[i, W_SUBSPACE + a] * qd
+                joints[i, W_ACCELERATION + a] = (joints[lam, W_ACCELERATION + a]
+                                                 + joints[i, W_SUBSPACE + a] * qdd)
+        # v × (S q̇) = (ω × u + v × μ, ω × μ) for v = (v, ω), S q̇ = (u, μ)
+        vx, vy, vz = joints[i, W_VELOCITY], joints[i, W_VELOCITY + 1], joints[i, W_VELOCITY + 2]
+        wx, wy, wz = joints[i, W_VELOCITY + 3], joints[i, W_VELOCITY + 4], joints[i, W_VELOCITY + 5]
+        ux, uy, uz = joints[i, W_SUBSPACE] * qd, joints[i, W_SUBSPACE + 1] * qd, joints[i, W_SUBSPACE + 2] * qd
+        mx = joints[i, W_SUBSPACE + 3] * qd
+        my = joints[i, W_SUBSPACE + 4] * qd
+        mz = joints[i, W_SUBSPACE + 5] * qd
+        joints[i, W_ACCELERATION] += wy * uz - wz * uy + vy * mz - vz * my
+        joints[i, W_ACCELERATION + 1] += wz * ux - wx * uz + vz * mx - vx * mz
+        joints[i, W_ACCELERATION + 2] += wx * uy - wy * ux + vx * my - vy * mx
+        joints[i, W_ACCELERATION + 3] += wy * mz - wz * my
+        joints[i, W_ACCELERATION + 4] += wz * mx - wx * mz
+        joints[i, W_ACCELERATION + 5] += wx * my - wy * mx
+
+
+@njit(cache=True)
+def _forces(joint_index, joint_data, joints):
+    """fᵢ = Iᵢaᵢ + vᵢ ×* (Iᵢvᵢ), then backwards f_λ += fᵢ and τᵢ = Sᵢᵀfᵢ into W_BIAS.
+
+    I·(v, ω) = (m v + ω × h, I ω + h × v);  (v, ω) ×* (l, n) = (ω × l, ω × n + v × l).
+    """
+    nj = joint_index.shape[0]
+    for i in range(nj):
+        m = joint_data[i, JD_MASS]
+        hx, hy, hz = joints[i, W_FIRST_MOMENT], joints[i, W_FIRST_MOMENT + 1], joints[i, W_FIRST_MOMENT + 2]
+        i00, i01, i02 = joints[i, W_INERTIA], joints[i, W_INERTIA + 1], joints[i, W_INERTIA + 2]
+        i10, i11, i12 = joints[i, W_INERTIA + 3], joints[i, W_INERTIA + 4], joints[i, W_INERTIA + 5]
+        i20, i21, i22 = joints[i, W_INERTIA + 6], joints[i, W_INERTIA + 7], joints[i, W_INERTIA + 8]
+        vx, vy, vz = joints[i, W_VELOCITY], joints[i, W_VELOCITY + 1], joints[i, W_VELOCITY + 2]
+        wx, wy, wz = joints[i, W_VELOCITY + 3], joints[i, W_VELOCITY + 4], joints[i, W_VELOCITY + 5]
+        ax, ay, az = joints[i, W_ACCELERATION], joints[i, W_ACCELERATION + 1], joints[i, W_ACCELERATION + 2]
+        bx, by, bz = joints[i, W_ACCELERATION + 3], joints[i, W_ACCELERATION + 4], joints[i, W_ACCELERATION + 5]
+        lx = m * vx + wy * hz - wz * hy
+        ly = m * vy + wz * hx - wx * hz
+        lz = m * vz + wx * hy - wy * hx
+        nx = i00 * wx + i01 * wy + i02 * wz + hy * vz - hz * vy
+        ny = i10 * wx + i11 * wy + i12 * wz + hz * vx - hx * vz
+        nz = i20 * wx + i21 * wy + i22 * wz + hx * vy - hy * vx
+        joints[i, W_FORCE] = m * ax + by * hz - bz * hy + wy * lz - wz * ly
+        joints[i, W_FORCE + 1] = m * ay + bz * hx - bx * hz + wz * lx - wx * lz
+        joints[i, W_FORCE + 2] = m * az + bx * hy - by * hx + wx * ly - wy * lx
+        joints[i, W_FORCE + 3] = (i00 * bx + i01 * by + i02 * bz + hy * az - hz * ay
+                                  + wy * nz - wz * ny + vy * lz - vz * ly)
+        joints[i, W_FORCE + 4] = (i10 * bx + i11 * by + i12 * bz + hz * ax - hx * az
+                                  + wz * nx - wx * nz + vz * lx - vx * lz)
+        joints[i, W_FORCE + 5] = (i20 * bx + i21 * by + i22 * bz + hx * ay - hy * ax
+                                  + wx * ny - wy * nx + vx * ly - vy * lx)
+    for i in range(nj - 1, -1, -1):
+        total = 0.0
+        for a in range(6):
+            total += joints[i, W_SUBSPACE + a] * joints[i, W_FORCE + a]
+        joints[i, W_BIAS] = total
+        lam = joint_index[i, PARENT]
+        if lam >= 0:
+            for a in range(6):
+                joints[lam, W_FORCE + a] += joints[i, W_FORCE + a]
+
+
+@njit(cache=True)
+def _crba(joint_index, joint_data, joints):
+    """M(ζ) rows into W_MASS: Iᶜᵢ = Iᵢ + Σ Iᶜ_children, M_ji = M_ij = Sⱼᵀ Iᶜᵢ Sᵢ for j ⪯ i, else 0."""
+    nj = joint_index.shape[0]
+    for i in range(nj):
+        joints[i, W_COMPOSITE_MASS] = joint_data[i, JD_MASS]
+        for a in range(3):
+            joints[i, W_COMPOSITE_FIRST_MOMENT + a] = joints[i, W_FIRST_MOMENT + a]
+        for a in range(9):
+            joints[i, W_COMPOSITE_INERTIA + a] = joints[i, W_INERTIA + a]
+        for j in range(nj):
+            joints[i, W_MASS + j] = 0.0
+    for i in range(nj - 1, -1, -1):
+        m = joints[i, W_COMPOSITE_MASS]
+        hx = joints[i, W_COMPOSITE_FIRST_MOMENT]
+        hy = joints[i, W_COMPOSITE_FIRST_MOMENT + 1]
+        hz = joints[i, W_COMPOSITE_FIRST_MOMENT + 2]
+        vx, vy, vz = joints[i, W_SUBSPACE], joints[i, W_SUBSPACE + 1], joints[i, W_SUBSPACE + 2]
+        wx, wy, wz = joints[i, W_SUBSPACE + 3], joints[i, W_SUBSPACE + 4], joints[i, W_SUBSPACE + 5]
+        f0 = m * vx + wy * hz - wz * hy
+        f1 = m * vy + wz * hx - wx * hz
+        f2 = m * vz + wx * hy - wy * hx
+        f3 = (joints[i, W_COMPOSITE_INERTIA] * wx + joints[i, W_COMPOSITE_INERTIA + 1] * wy
+              + joints[i, W_COMPOSITE_INERTIA + 2] * wz + hy * vz - hz * vy)
+        f4 = (joints[i, W_COMPOSITE_INERTIA + 3] * wx + joints[i, W_COMPOSITE_INERTIA + 4] * wy
+              + joints[i, W_COMPOSITE_INERTIA + 5] * wz + hz * vx - hx * vz)
+        f5 = (joints[i, W_COMPOSITE_INERTIA + 6] * wx + joints[i, W_COMPOSITE_INERTIA + 7] * wy
+              + joints[i, W_COMPOSITE_INERTIA + 8] * wz + hx * vy - hy * vx)
+        j = i
+        while j >= 0:
+            value = (joints[j, W_SUBSPACE] * f0 + joints[j, W_SUBSPACE + 1] * f1 + joints[j, W_SUBSPACE + 2] * f2
+                     + joints[j, W_SUBSPACE + 3] * f3 + joints[j, W_SUBSPACE + 4] * f4
+                     + joints[j, W_SUBSPACE + 5] * f5)
+            joints[j, W_MASS + i] = value
+            joints[i, W_MASS + j] = value
+            j = joint_index[j, PARENT]
+        lam = joint_index[i, PARENT]
+        if lam >= 0:
+            joints[lam, W_COMPOSITE_MASS] += m
+            for a in range(3):
+                joints[lam, W_COMPOSITE_FIRST_MOMENT + a] += joints[i, W_COMPOSITE_FIRST_MOMENT + a]
+            for a in range(9):
+                joints[lam, W_COMPOSITE_INERTIA + a] += joints[i, W_COMPOSITE_INERTIA + a]
+
+
+@njit(cache=True)
+def _end_effector(joint_index, constants, joints, system):
+    """Pose x (eqs. 1, 2) into system[S_POSE:], ∂x/∂ζ into W_GRADIENT and J = ∂x/∂ζ·S̄ into W_JACOBIAN.
+
+    Needs _placements and S(ξ) in system. Column i of ∂x/∂ζ for a joint that moves the end-effector:
+    position rows ᴮR_S·(ᴼSᵢ,lin + ᴼSᵢ,ang × ᴼp_ee), Euler rows E(φ, θ)⁻¹·ᴮR_S·ᴼSᵢ,ang, with
+    E = [[0, −sφ, cφ sθ], [0, cφ, sφ sθ], [1, 0, cθ]] (kinematics.euler_zyz_rate_matrix).
+    """
+    nj = joint_index.shape[0]
+    last = nj - 1
+    c = constants
+    for a in range(3):  # ᴼR_ee = ᴼR_last·R_ee, ᴼp_ee = ᴼR_last·p_ee + ᴼp_last
+        r0 = joints[last, W_ROTATION + 3 * a]
+        r1 = joints[last, W_ROTATION + 3 * a + 1]
+        r2 = joints[last, W_ROTATION + 3 * a + 2]
+        for b in range(3):
+            system[S_EE_ROTATION + 3 * a + b] = (r0 * c[C_EE_ROTATION + b] + r1 * c[C_EE_ROTATION + 3 + b]
+                                                 + r2 * c[C_EE_ROTATION + 6 + b])
+        system[S_EE_TRANSLATION + a] = (r0 * c[C_EE_TRANSLATION] + r1 * c[C_EE_TRANSLATION + 1]
+                                        + r2 * c[C_EE_TRANSLATION + 2] + joints[last, W_TRANSLATION + a])
+    b00, b01, b02 = c[C_ROTATION_BASE_SLOPE], c[C_ROTATION_BASE_SLOPE + 1], c[C_ROTATION_BASE_SLOPE + 2]
+    b10, b11, b12 = c[C_ROTATION_BASE_SLOPE + 3], c[C_ROTATION_BASE_SLOPE + 4], c[C_ROTATION_BASE_SLOPE + 5]
+    b20, b21, b22 = c[C_ROTATION_BASE_SLOPE + 6], c[C_ROTATION_BASE_SLOPE + 7], c[C_ROTATION_BASE_SLOPE + 8]
+    px, py, pz = system[S_EE_TRANSLATION], system[S_EE_TRANSLATION + 1], system[S_EE_TRANSLATION + 2]
+    system[S_POSE] = b00 * px + b01 * py + b02 * pz
+    system[S_POSE + 1] = b10 * px + b11 * py + b12 * pz
+    system[S_POSE + 2] = b20 * px + b21 * py + b22 * pz
+    # eq. (2) on ᴮR_ee = ᴮR_S·ᴼR_ee, columns n, o, a: only a, n_z and o_z are needed
+    e = S_EE_ROTATION
+    a_x = b00 * system[e + 2] + b01 * system[e + 5] + b02 * system[e + 8]
+    a_y = b10 * system[e + 2] + b11 * system[e + 5] + b12 * system[e + 8]
+    a_z = b20 * system[e + 2] + b21 * system[e + 5] + b22 * system[e + 8]
+    n_z = b20 * system[e] + b21 * system[e + 3] + b22 * system[e + 6]
+    o_z = b20 * system[e + 1] + b21 * system[e + 4] + b22 * system[e + 7]
+    phi = math.atan2(a_y, a_x)
+    cp, sp = math.cos(phi), math.sin(phi)
+    theta = math.atan2(a_x * cp + a_y * sp, a_z)
+    system[S_POSE + 3] = phi
+    system[S_POSE + 4] = theta
+    system[S_POSE + 5] = math.atan2(o_z, -n_z)
+    ct, inv_st = math.cos(theta), 1.0 / math.sin(theta)
+    system[S_INV_SIN_THETA] = inv_st
+    for i in range(nj):
+        if joint_index[i, EE_SUPPORT] == 0:
+            for a in range(6):
+                joints[i, W_GRADIENT + a] = 0.0
+            continue
+        wx, wy, wz = joints[i, W_SUBSPACE + 3], joints[i, W_SUBSPACE + 4], joints[i, W_SUBSPACE + 5]
+        vx = joints[i, W_SUBSPACE] + wy * pz - wz * py
+        vy = joints[i, W_SUBSPACE + 1] + wz * px - wx * pz
+        vz = joints[i, W_SUBSPACE + 2] + wx * py - wy * px
+        joints[i, W_GRADIENT] = b00 * vx + b01 * vy + b02 * vz
+        joints[i, W_GRADIENT + 1] = b10 * vx + b11 * vy + b12 * vz
+        joints[i, W_GRADIENT + 2] = b20 * vx + b21 * vy + b22 * vz
+        ox = b00 * wx + b01 * wy + b02 * wz
+        oy = b10 * wx + b11 * wy + b12 * wz
+        oz = b20 * wx + b21 * wy + b22 * wz
+        psi_rate = (cp * ox + sp * oy) * inv_st
+        joints[i, W_GRADIENT + 3] = oz - ct * psi_rate
+        joints[i, W_GRADIENT + 4] = -sp * ox + cp * oy
+        joints[i, W_GRADIENT + 5] = psi_rate
+    for a in range(6):  # J = ∂x/∂ζ·S̄ (eq. 5)
+        g0, g1, g2 = joints[0, W_GRADIENT + a], joints[1, W_GRADIENT + a], joints[2, W_GRADIENT + a]
+        g3, g4 = joints[3, W_GRADIENT + a], joints[4, W_GRADIENT + a]
+        joints[0, W_JACOBIAN + a] = (g0 * system[S_NULL] + g1 * system[S_NULL + 2] + g2 * system[S_NULL + 4]
+                                     + g3 * system[S_NULL + 6] + g4 * system[S_NULL + 8])
+        joints[1, W_JACOBIAN + a] = (g0 * system[S_NULL + 1] + g1 * system[S_NULL + 3]
+                                     + g2 * system[S_NULL + 5] + g3 * system[S_NULL + 7]
+                                     + g4 * system[S_NULL + 9])
+        for col in range(2, nj - 3):
+            joints[col, W_JACOBIAN + a] = joints[col + 3, W_GRADIENT + a]
+
+
+@njit(cache=True)
+def _has_force(f_ext):
+    for a in range(6):
+        if f_ext[a] != 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _forward_dynamics(joint_index, joint_data, constants, joints, system, state, tau, f_ext, out, offset):
+    """Eq. (7) for state = [ζ, q̇]: q̈ into out[offset:offset + nq]; ζ̇ = S̄q̇ left in W_ZETA_DOT."""
+    nz = joint_index.shape[0]
+    nq = nz - 3
+    _zeta_rates(constants, joints, system, state, nz)
+    _placements(joint_index, joint_data, joints, state, True)
+    _motion(joint_index, constants, joints, 1.0)
+    _forces(joint_index, joint_data, joints)   # W_BIAS = M·dS̄/dt·q̇ + Vζ̇ + G
+    _crba(joint_index, joint_data, joints)
+    red = W_MASS + nz
+    for i in range(nz):  # M[:, :5]·S(ξ)
+        for col in range(2):
+            total = 0.0
+            for k in range(5):
+                total += joints[i, W_MASS + k] * system[S_NULL + 2 * k + col]
+            joints[i, W_MASS_NULL + col] = total
+    for a in range(2):  # S̄ᵀMS̄ and τ − S̄ᵀ·bias
+        for b in range(2):
+            total = 0.0
+            for k in range(5):
+                total += system[S_NULL + 2 * k + a] * joints[k, W_MASS_NULL + b]
+            joints[a, red + b] = total
+        for b in range(2, nq):
+            value = joints[b + 3, W_MASS_NULL + a]
+            joints[a, red + b] = value
+            joints[b, red + a] = value
+        total = tau[a]
+        for k in range(5):
+            total -= system[S_NULL + 2 * k + a] * joints[k, W_BIAS]
+        out[offset + a] = total
+    for a in range(2, nq):
+        for b in range(2, nq):
+            joints[a, red + b] = joints[a + 3, W_MASS + b + 3]
+        out[offset + a] = tau[a] - joints[a + 3, W_BIAS]
+    if _has_force(f_ext):  # + Jᵀ F_ext
+        _end_effector(joint_index, constants, joints, system)
+        for b in range(nq):
+            total = 0.0
+            for a in range(6):
+                total += joints[b, W_JACOBIAN + a] * f_ext[a]
+            out[offset + b] += total
+    # Cholesky S̄ᵀMS̄ = L Lᵀ in place (lower triangle), then L Lᵀ q̈ = rhs
+    for j in range(nq):
+        total = joints[j, red + j]
+        for k in range(j):
+            total -= joints[j, red + k] * joints[j, red + k]
+        diag = math.sqrt(total)
+        joints[j, red + j] = diag
+        inv = 1.0 / diag
+        for i in range(j + 1, nq):
+            total = joints[i, red + j]
+            for k in range(j):
+                total -= joints[i, red + k] * joints[j, red + k]
+            joints[i, red + j] = total * inv
+    for i in range(nq):
+        total = out[offset + i]
+        for k in range(i):
+            total -= joints[i, red + k] * out[offset + k]
+        out[offset + i] = total / joints[i, red + i]
+    for i in range(nq - 1, -1, -1):
+        total = out[offset + i]
+        for k in range(i + 1, nq):
+            total -= joints[k, red + i] * out[offset + k]
+        out[offset + i] = total / joints[i, red + i]
+
+
+@njit(cache=True)
+def _load_state(buffer, zeta, qdot):
+    nz = zeta.shape[0]
+    for i in range(nz):
+        buffer[i] = zeta[i]
+    for i in range(qdot.shape[0]):
+        buffer[nz + i] = qdot[i]
+
+
+# ---------------------------------------------------------------------------------------------- kernels
+@njit(cache=True)
+def mass_matrix(params, work, zeta, out):
+    """M(ζ) ((n+5)×(n+5)) of eq. (6) by CRBA into ``out``; symmetric positive definite (kg, kg·m, kg·m²)."""
+    joint_index, joint_data, joints = params.joint_index, params.joint_data, work.joints
+    _placements(joint_index, joint_data, joints, zeta, True)
+    _crba(joint_index, joint_data, joints)
+    nz = zeta.shape[0]
+    for i in range(nz):
+        for j in range(nz):
+            out[i, j] = joints[i, W_MASS + j]
+    return out
+
+
+@njit(cache=True)
+def bias(params, work, zeta, zeta_dot, acceleration, out):
+    """M(ζ)·a + V(ζ, ζ̇)ζ̇ + G(ζ) (n+5,) of eq. (6) by RNEA into ``out`` (N, N·m), as ``pin.rnea``."""
+    joint_index, joint_data, joints = params.joint_index, params.joint_data, work.joints
+    _placements(joint_index, joint_data, joints, zeta, True)
+    for i in range(zeta.shape[0]):
+        joints[i, W_ZETA_DOT] = zeta_dot[i]
+        joints[i, W_ZETA_ACC] = acceleration[i]
+    _motion(joint_index, params.constants, joints, 1.0)
+    _forces(joint_index, joint_data, joints)
+    for i in range(zeta.shape[0]):
+        out[i] = joints[i, W_BIAS]
+    return out
+
+
+@njit(cache=True)
+def forward_dynamics(params, work, zeta, qdot, tau, f_ext, out):
+    """q̈ (n+2,) of eq. (7) into ``out`` (rad/s²), as :meth:`SlopeModel.forward_dynamics`.
+
+    S̄ᵀMS̄ q̈ = τ + JᵀF_ext − S̄ᵀ·RNEA(ζ, S̄q̇, dS̄/dt·q̇), solved by Cholesky. ``tau`` (n+2,) = [τ_L, τ_R,
+    τ_1..τ_n] (N·m); ``f_ext`` (6,) conjugate to x (all zeros: no external force, J is not computed).
+    """
+    buffer = work.stages[5]
+    _load_state(buffer, zeta, qdot)
+    _forward_dynamics(params.joint_index, params.joint_data, params.constants, work.joints, work.system, buffer,
+                      tau, f_ext, out, 0)
+    return out
+
+
+@njit(cache=True)
+def plant_rate(params, work, state, tau, f_ext, out):
+    """d/dt [ζ, q̇] = [S̄q̇, q̈] (2n+7,) into ``out`` for state = [ζ, q̇]: the RK4 right-hand side."""
+    joints = work.joints
+    nz = joints.shape[0]
+    _forward_dynamics(params.joint_index, params.joint_data, params.constants, joints, work.system, state, tau,
+                      f_ext, out, nz)
+    for i in range(nz):
+        out[i] = joints[i, W_ZETA_DOT]
+    return out
+
+
+@njit(cache=True)
+def rk4_step(params, work, state, tau, f_ext, dt, out):
+    """One classical RK4 step of ``dt`` (s) of the plant with τ and F_ext held; ``out`` may be ``state``."""
+    joint_index, joint_data, constants = params.joint_index, params.joint_data, params.constants
+    joints, system, stages = work.joints, work.system, work.stages
+    nz = joints.shape[0]
+    n = state.shape[0]
+    y = stages[4]
+    for stage in range(4):
+        if stage == 0:
+            for i in range(n):
+                y[i] = state[i]
+        else:
+            h = dt if stage == 3 else 0.5 * dt
+            for i in range(n):
+                y[i] = state[i] + h * stages[stage - 1, i]
+        _forward_dynamics(joint_index, joint_data, constants, joints, system, y, tau, f_ext, stages[stage], nz)
+        for i in range(nz):
+            stages[stage, i] = joints[i, W_ZETA_DOT]
+    sixth = dt / 6.0
+    for i in range(n):
+        out[i] = state[i] + sixth * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i] + stages[3, i])
+    return out
+
+
+@njit(cache=True)
+def pose_and_jacobian(params, work, zeta, pose_out, jacobian_out):
+    """x (6,) in B (m, rad; eqs. 1, 2) and J = ∂x/∂ζ·S̄ (6×(n+2), eq. 5) into the two outputs.
+
+    The Euler rows of J are E(φ, θ)⁻¹·ᴮω-rows, singular at sin θ = 0.
+    """
+    joint_index, constants, joints, system = params.joint_index, params.constants, work.joints, work.system
+    _null_space(constants, system, zeta[2])
+    _placements(joint_index, params.joint_data, joints, zeta, False)
+    _end_effector(joint_index, constants, joints, system)
+    for a in range(6):
+        pose_out[a] = system[S_POSE + a]
+        for b in range(jacobian_out.shape[1]):
+            jacobian_out[a, b] = joints[b, W_JACOBIAN + a]
+    return pose_out, jacobian_out
+
+
+@njit(cache=True)
+def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
+    """J̇q̇ (6,) into ``out``, so that ẍ = Jq̈ + J̇q̇ (m/s², rad/s²).
+
+    The end-effector's acceleration at q̈ = 0 (ζ̈ = dS̄/dt·q̇, no gravity) from the spatial velocity (v, ω) and
+    acceleration (a, α) of the last body at O_S: position rows ᴮR_S(a + α × p + ω × (v + ω × p)), Euler rows
+    E⁻¹(ᴮα − Ė·E⁻¹ᴮω) with Ė of kinematics.euler_zyz_rate_matrix_dot.
+    """
+    joint_index, constants, joints, system = params.joint_index, params.constants, work.joints, work.system
+    buffer = work.stages[5]
+    _load_state(buffer, zeta, qdot)
+    nz = zeta.shape[0]
+    _zeta_rates(constants, joints, system, buffer, nz)
+    _placements(joint_index, params.joint_data, joints, zeta, False)
+    _end_effector(joint_index, constants, joints, system)
+    _motion(joint_index, constants, joints, 0.0)
+    last = nz - 1
+    c = constants
+    b00, b01, b02 = c[C_ROTATION_BASE_SLOPE], c[C_ROTATION_BASE_SLOPE + 1], c[C_ROTATION_BASE_SLOPE + 2]
+    b10, b11, b12 = c[C_ROTATION_BASE_SLOPE + 3], c[C_ROTATION_BASE_SLOPE + 4], c[C_ROTATION_BASE_SLOPE + 5]
+    b20, b21, b22 = c[C_ROTATION_BASE_SLOPE + 6], c[C_ROTATION_BASE_SLOPE + 7], c[C_ROTATION_BASE_SLOPE + 8]
+    px, py, pz = system[S_EE_TRANSLATION], system[S_EE_TRANSLATION + 1], system[S_EE_TRANSLATION + 2]
+    vx, vy, vz = joints[last, W_VELOCITY], joints[last, W_VELOCITY + 1], joints[last, W_VELOCITY + 2]
+    wx, wy, wz = joints[last, W_VELOCITY + 3], joints[last, W_VELOCITY + 4], joints[last, W_VELOCITY + 5]
+    ax, ay, az = joints[last, W_ACCELERATION], joints[last, W_ACCELERATION + 1], joints[last, W_ACCELERATION + 2]
+    bx, by, bz = (joints[last, W_ACCELERATION + 3], joints[last, W_ACCELERATION + 4],
+                  joints[last, W_ACCELERATION + 5])
+    ux = vx + wy * pz - wz * py  # velocity of the end-effector point
+    uy = vy + wz * px - wx * pz
+    uz = vz + wx * py - wy * px
+    cx = ax + by * pz - bz * py + wy * uz - wz * uy
+    cy = ay + bz * px - bx * pz + wz * ux - wx * uz
+    cz = az + bx * py - by * px + wx * uy - wy * ux
+    out[0] = b00 * cx + b01 * cy + b02 * cz
+    out[1] = b10 * cx + b11 * cy + b12 * cz
+    out[2] = b20 * cx + b21 * cy + b22 * cz
+    ox, oy, oz = b00 * wx + b01 * wy + b02 * wz, b10 * wx + b11 * wy + b12 * wz, b20 * wx + b21 * wy + b22 * wz
+    ex, ey, ez = b00 * bx + b01 * by + b02 * bz, b10 * bx + b11 * by + b12 * bz, b20 * bx + b21 * by + b22 * bz
+    phi, theta = system[S_POSE + 3], system[S_POSE + 4]
+    cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    inv_st = system[S_INV_SIN_THETA]
+    dpsi = (cp * ox + sp * oy) * inv_st
+    dphi = oz - ct * dpsi
+    dtheta = -sp * ox + cp * oy
+    ex -= -cp * dphi * dtheta + (-sp * st * dphi + cp * ct * dtheta) * dpsi
+    ey -= -sp * dphi * dtheta + (cp * st * dphi + sp * ct * dtheta) * dpsi
+    ez -= -st * dtheta * dpsi
+    psi_acc = (cp * ex + sp * ey) * inv_st
+    out[3] = ez - ct * psi_acc
+    out[4] = -sp * ex + cp * ey
+    out[5] = psi_acc
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- wrapper
+def _readonly(array, dtype) -> np.ndarray:
+    array = np.array(array, dtype=dtype, order="C", copy=True)
+    array.flags.writeable = False
+    return array
+
+
+def _skew_squared(vector: np.ndarray) -> np.ndarray:
+    """[v]×² = v vᵀ − (v·v) 𝟙."""
+    return np.outer(vector, vector) - float(vector @ vector) * np.eye(3)
+
+
+class CompiledModel:
+    """The chain of a :class:`~momaslope.model.SlopeModel` as flat arrays, with array-in/array-out methods.
+
+    ``params`` (:class:`ModelParams`, read-only) is the fixed model; ``work`` (:class:`Workspace`) the scratch
+    data the methods use (as Pinocchio's ``model``/``data``). Compiled callers pass ``params`` and a
+    :meth:`workspace` of their own to the module's kernels. Each method checks shapes, calls its kernel and
+    returns new arrays.
+    """
+
+    def __init__(self, params: ModelParams, *, slope_deg: float, name: str = ""):
+        self.params = params
+        self.n_joints = params.joint_index.shape[0] - 5
+        self.n_zeta = self.n_joints + 5
+        self.n_q = self.n_joints + 2
+        self.n_state = self.n_zeta + self.n_q
+        self.slope_deg = slope_deg
+        self.name = name
+        self.work = self.workspace()
+
+    def __repr__(self) -> str:
+        return f"CompiledModel({self.name!r}, slope_deg={self.slope_deg:g}, n={self.n_joints})"
+
+    @classmethod
+    def from_model(cls, slope_model) -> "CompiledModel":
+        """Flatten ``slope_model``'s Pinocchio chain (joints, placements, inertias, gravity, end-effector).
+
+        Raises
+        ------
+        ModelError
+            If the chain is not one joint per ζ coordinate in ζ order with parents first, uses a joint type
+            without a code in :data:`JOINT_TYPE_CODES`, or the end-effector is not on the last joint.
+        """
+        pin_model = slope_model.pin_model
+        nj = pin_model.njoints - 1
+        if nj != slope_model.n_zeta:
+            raise ModelError(f"the Pinocchio model has {nj} joints, expected n + 5 = {slope_model.n_zeta}")
+        joint_index = np.zeros((nj, 3), dtype=np.int64)
+        joint_data = np.zeros((nj, JD_WIDTH))
+        for i in range(nj):
+            joint = pin_model.joints[i + 1]
+            kind = joint.shortname()
+            if kind not in JOINT_TYPE_CODES or joint.nq != 1 or joint.idx_q != i or joint.idx_v != i:
+                raise ModelError(f"joint {pin_model.names[i + 1]!r} ({kind}, idx_q {joint.idx_q}) is not a "
+                                 f"1-DoF prismatic/revolute joint on ζ[{i}]")
+            parent = pin_model.parents[i + 1] - 1
+            if parent >= i:
+                raise ModelError(f"joint {pin_model.names[i + 1]!r} comes before its parent")
+            joint_index[i, PARENT] = parent
+            joint_index[i, JOINT_TYPE] = JOINT_TYPE_CODES[kind]
+            placement = pin_model.jointPlacements[i + 1]
+            body = pin_model.inertias[i + 1]
+            com = np.asarray(body.lever, dtype=float)
+            joint_data[i, JD_ROTATION:JD_ROTATION + 9] = np.asarray(placement.rotation).ravel()
+            joint_data[i, JD_TRANSLATION:JD_TRANSLATION + 3] = placement.translation
+            joint_data[i, JD_MASS] = body.mass
+            joint_data[i, JD_FIRST_MOMENT:JD_FIRST_MOMENT + 3] = body.mass * com
+            joint_data[i, JD_INERTIA:JD_INERTIA + 9] = (np.asarray(body.inertia)
+                                                        - body.mass * _skew_squared(com)).ravel()
+        frame = pin_model.frames[slope_model.end_effector_frame]
+        if frame.parentJoint != nj:
+            raise ModelError(f"the end-effector frame is on joint {frame.parentJoint}, expected the last ({nj})")
+        j = nj - 1
+        while j >= 0:
+            joint_index[j, EE_SUPPORT] = 1
+            j = joint_index[j, PARENT]
+        gravity = pin_model.gravity
+        if np.any(np.asarray(gravity.angular) != 0.0):
+            raise ModelError("the Pinocchio model's gravity has an angular part")
+        platform = slope_model.robot.platform
+        constants = np.zeros(C_SIZE)
+        constants[C_GRAVITY:C_GRAVITY + 3] = gravity.linear
+        constants[C_ROTATION_BASE_SLOPE:C_ROTATION_BASE_SLOPE + 9] = np.asarray(slope_model.rotation_base_slope).ravel()
+        constants[C_EE_ROTATION:C_EE_ROTATION + 9] = np.asarray(frame.placement.rotation).ravel()
+        constants[C_EE_TRANSLATION:C_EE_TRANSLATION + 3] = frame.placement.translation
+        constants[C_WHEEL_RADIUS] = platform.wheel_radius
+        constants[C_TRACK] = platform.track
+        params = ModelParams(_readonly(joint_index, np.int64), _readonly(joint_data, np.float64),
+                             _readonly(constants, np.float64))
+        return cls(params, slope_deg=slope_model.slope_deg, name=slope_model.robot.name)
+
+    def workspace(self) -> Workspace:
+        """Fresh scratch arrays for this model (one per thread / per compiled caller)."""
+        return make_workspace(self.n_joints)
+
+    # ------------------------------------------------------------------------------- readable views
+    @property
+    def parent(self) -> np.ndarray:
+        """(nj,) parent joint index, −1 for the root."""
+        return self.params.joint_index[:, PARENT]
+
+    @property
+    def joint_type(self) -> np.ndarray:
+        """(nj,) joint type code (0-2 prismatic x/y/z, 3-5 revolute x/y/z)."""
+        return self.params.joint_index[:, JOINT_TYPE]
+
+    @property
+    def placement_rotation(self) -> np.ndarray:
+        """(nj, 3, 3) joint placements' rotations in the parent frame."""
+        return self.params.joint_data[:, JD_ROTATION:JD_ROTATION + 9].reshape(-1, 3, 3)
+
+    @property
+    def placement_translation(self) -> np.ndarray:
+        """(nj, 3) joint placements' translations in the parent frame (m)."""
+        return self.params.joint_data[:, JD_TRANSLATION:JD_TRANSLATION + 3]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(nj,) body masses (kg)."""
+        return self.params.joint_data[:, JD_MASS]
+
+    @property
+    def first_moment(self) -> np.ndarray:
+        """(nj, 3) m·c in the joint frame (kg·m)."""
+        return self.params.joint_data[:, JD_FIRST_MOMENT:JD_FIRST_MOMENT + 3]
+
+    @property
+    def rotational_inertia(self) -> np.ndarray:
+        """(nj, 3, 3) inertia about the joint-frame origin (kg·m²)."""
+        return self.params.joint_data[:, JD_INERTIA:JD_INERTIA + 9].reshape(-1, 3, 3)
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """(3,) gravity in S (m/s²)."""
+        return self.params.constants[C_GRAVITY:C_GRAVITY + 3]
+
+    @property
+    def rotation_base_slope(self) -> np.ndarray:
+        """ᴮR_S (3×3)."""
+        return self.params.constants[C_ROTATION_BASE_SLOPE:C_ROTATION_BASE_SLOPE + 9].reshape(3, 3)
+
+    # --------------------------------------------------------------------------------------- checks
+    @staticmethod
+    def _vector(value, size: int, name: str) -> np.ndarray:
+        array = np.ascontiguousarray(value, dtype=float)
+        if array.shape != (size,):
+            raise ModelError(f"{name} must have shape ({size},), got {array.shape}")
+        return array
+
+    def _force(self, f_ext) -> np.ndarray:
+        return np.zeros(6) if f_ext is None else self._vector(f_ext, 6, "f_ext")
+
+    # -------------------------------------------------------------------------------------- methods
+    def mass_matrix(self, zeta) -> np.ndarray:
+        """M(ζ) ((n+5)×(n+5)) of eq. (6)."""
+        zeta = self._vector(zeta, self.n_zeta, "zeta")
+        return mass_matrix(self.params, self.work, zeta, np.empty((self.n_zeta, self.n_zeta)))
+
+    def bias(self, zeta, zeta_dot, acceleration) -> np.ndarray:
+        """M(ζ)·a + V(ζ, ζ̇)ζ̇ + G(ζ) (n+5,) of eq. (6)."""
+        n = self.n_zeta
+        return bias(self.params, self.work, self._vector(zeta, n, "zeta"), self._vector(zeta_dot, n, "zeta_dot"),
+                    self._vector(acceleration, n, "acceleration"), np.empty(n))
+
+    def forward_dynamics(self, zeta, qdot, tau, f_ext=None) -> np.ndarray:
+        """q̈ (n+2,) of eq. (7); ``f_ext`` (6,) or None."""
+        return forward_dynamics(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
+                                self._vector(qdot, self.n_q, "qdot"), self._vector(tau, self.n_q, "tau"),
+                                self._force(f_ext), np.empty(self.n_q))
+
+    def plant_rate(self, state, tau, f_ext=None) -> np.ndarray:
+        """[S̄q̇, q̈] (2n+7,) for state = [ζ, q̇]."""
+        return plant_rate(self.params, self.work, self._vector(state, self.n_state, "state"),
+                          self._vector(tau, self.n_q, "tau"), self._force(f_ext), np.empty(self.n_state))
+
+    def rk4_step(self, state, tau, f_ext, dt: float) -> np.ndarray:
+        """The state after one RK4 step of ``dt`` s (τ, F_ext held; ``f_ext`` may be None)."""
+        return rk4_step(self.params, self.work, self._vector(state, self.n_state, "state"),
+                        self._vector(tau, self.n_q, "tau"), self._force(f_ext), float(dt), np.empty(self.n_state))
+
+    def pose_and_jacobian(self, zeta) -> tuple[np.ndarray, np.ndarray]:
+        """(x (6,), J (6×(n+2))) of eqs. (1), (2), (5)."""
+        return pose_and_jacobian(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"), np.empty(6),
+                                 np.empty((6, self.n_q)))
+
+    def jacobian_dot_times_qdot(self, zeta, qdot) -> np.ndarray:
+        """J̇q̇ (6,)."""
+        return jacobian_dot_times_qdot(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
+                                       self._vector(qdot, self.n_q, "qdot"), np.empty(6))

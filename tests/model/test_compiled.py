@@ -1,0 +1,236 @@
+"""Compiled kernels (momaslope.model.compiled) against the Pinocchio path of SlopeModel: M and the RNEA bias
+(eq. 6), forward dynamics (eq. 7) with and without F_ext, the plant rate and RK4 (a 0.2 s trajectory against a
+Python RK4 over SlopeModel.forward_dynamics), pose and J (eqs. 1, 2, 5), J̇q̇; a compiled caller; input checks.
+
+"Agrees to 1e-10 relative" means |actual − expected| ≤ 1e-10·max|expected| element-wise.
+"""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+import pytest
+from numba import njit
+
+from momaslope import ModelError, SlopeModel, load_robot
+from momaslope.model import compiled
+from momaslope.model.compiled import CompiledModel
+from momaslope.model.kinematics import forward_kinematics, pose_from_transform, rot_y
+from momaslope.model.pinocchio_model import slope_gravity
+
+from ..helpers import random_configuration, robot_with_arm
+
+SLOPES = [0.0, 30.0, 45.0]
+ARMS = [1, 2, 4, 6]          # 4 = the builtin robot itself
+RTOL = 1e-10
+
+
+def _robot(n_joints: int):
+    return load_robot("pioneer3dx-powercube4") if n_joints == 4 else robot_with_arm(n_joints)
+
+
+@pytest.fixture(scope="module", params=[(n, s) for n in ARMS for s in SLOPES],
+                ids=lambda p: f"n{p[0]}-slope{p[1]:g}")
+def models(request):
+    n_joints, slope = request.param
+    slope_model = SlopeModel(_robot(n_joints), slope)
+    return slope_model, CompiledModel.from_model(slope_model)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261214)
+
+
+def assert_close(actual, expected, rtol=RTOL, scale=None):
+    """|actual − expected| ≤ rtol·scale, scale = max|expected| unless given (for arrays that may be all 0)."""
+    expected = np.asarray(expected)
+    scale = np.abs(expected).max() if scale is None else scale
+    np.testing.assert_allclose(actual, expected, rtol=rtol, atol=rtol * scale)
+
+
+def random_state(rng, slope_model):
+    """(ζ, q̇, τ, F_ext) with F_ext a force (N) and Euler-conjugate moments (N·m)."""
+    zeta = random_configuration(rng, slope_model)
+    qdot = rng.normal(scale=1.0, size=slope_model.n_q)
+    tau = rng.normal(scale=5.0, size=slope_model.n_q)
+    f_ext = np.concatenate([rng.normal(scale=20.0, size=3), rng.normal(scale=2.0, size=3)])
+    return zeta, qdot, tau, f_ext
+
+
+# ------------------------------------------------------------------------------------------- layout
+def test_from_model_flattens_the_chain(models):
+    slope_model, model = models
+    n = slope_model.n_joints
+    assert (model.n_joints, model.n_zeta, model.n_q, model.n_state) == (n, n + 5, n + 2, 2 * n + 7)
+    np.testing.assert_array_equal(model.parent, [-1, 0, 1, 2, 2, 2] + list(range(5, n + 4)))
+    np.testing.assert_array_equal(model.joint_type, [0, 1, 5, 4, 4] + [5] * n)
+    np.testing.assert_array_equal(model.params.joint_index[:, compiled.EE_SUPPORT], [1, 1, 1, 0, 0] + [1] * n)
+    assert model.mass.sum() == pytest.approx(slope_model.robot.total_mass, rel=1e-14)
+    np.testing.assert_allclose(model.gravity, slope_gravity(slope_model.slope), rtol=1e-15)
+    np.testing.assert_allclose(model.rotation_base_slope, rot_y(-slope_model.slope), rtol=1e-15)
+    np.testing.assert_allclose(model.placement_translation[0], [0.0, 0.0, slope_model.robot.platform.wheel_radius])
+    for array in model.params:
+        assert not array.flags.writeable
+        assert array.flags.c_contiguous
+
+
+def test_from_model_rejects_a_chain_of_the_wrong_size(models):
+    slope_model, _ = models
+    impostor = types.SimpleNamespace(pin_model=slope_model.pin_model, n_zeta=slope_model.n_zeta + 1)
+    with pytest.raises(ModelError, match=rf"has {slope_model.n_zeta} joints, expected n \+ 5 = "
+                                         rf"{slope_model.n_zeta + 1}"):
+        CompiledModel.from_model(impostor)
+
+
+# ---------------------------------------------------------------------------------------- dynamics
+def test_mass_matrix_matches_pinocchio(models, rng):
+    slope_model, model = models
+    for _ in range(5):
+        zeta = random_configuration(rng, slope_model)
+        mass = model.mass_matrix(zeta)
+        assert_close(mass, slope_model.mass_matrix(zeta))
+        np.testing.assert_array_equal(mass, mass.T)
+
+
+def test_bias_is_mass_times_acceleration_plus_coriolis_plus_gravity(models, rng):
+    slope_model, model = models
+    for _ in range(5):
+        zeta = random_configuration(rng, slope_model)
+        zeta_dot, acceleration = rng.normal(size=slope_model.n_zeta), rng.normal(size=slope_model.n_zeta)
+        expected = (slope_model.mass_matrix(zeta) @ acceleration
+                    + slope_model.coriolis_matrix(zeta, zeta_dot) @ zeta_dot + slope_model.gravity(zeta))
+        assert_close(model.bias(zeta, zeta_dot, acceleration), expected)
+    zero = np.zeros(slope_model.n_zeta)
+    weight = slope_model.robot.total_mass * 9.81  # G vanishes on the flat for n = 1: compare on m·g·(1 m)
+    assert_close(model.bias(zeta, zero, zero), slope_model.gravity(zeta), scale=weight)
+
+
+@pytest.mark.parametrize("load", ["none", "zero", "force", "wrench"])
+def test_forward_dynamics_matches_slope_model(models, rng, load):
+    slope_model, model = models
+    for _ in range(5):
+        zeta, qdot, tau, f_ext = random_state(rng, slope_model)
+        f_ext = {"none": None, "zero": np.zeros(6), "force": np.r_[f_ext[:3], 0.0, 0.0, 0.0],
+                 "wrench": f_ext}[load]
+        assert_close(model.forward_dynamics(zeta, qdot, tau, f_ext),
+                     slope_model.forward_dynamics(zeta, qdot, tau, f_ext))
+
+
+def test_external_force_enters_the_compiled_dynamics(models, rng):
+    """Guards the f_ext ≠ 0 branch: its effect is Jᵀ F_ext solved through S̄ᵀMS̄, not zero."""
+    slope_model, model = models
+    zeta, qdot, tau, f_ext = random_state(rng, slope_model)
+    change = model.forward_dynamics(zeta, qdot, tau, f_ext) - model.forward_dynamics(zeta, qdot, tau)
+    s_bar = slope_model.null_space(zeta)
+    reduced_mass = s_bar.T @ slope_model.mass_matrix(zeta) @ s_bar
+    assert_close(change, np.linalg.solve(reduced_mass, slope_model.jacobian(zeta).T @ f_ext), rtol=1e-9)
+    assert np.abs(change).max() > 1e-3
+
+
+def test_plant_rate_is_zeta_dot_and_qddot(models, rng):
+    slope_model, model = models
+    for _ in range(3):
+        zeta, qdot, tau, f_ext = random_state(rng, slope_model)
+        rate = model.plant_rate(np.r_[zeta, qdot], tau, f_ext)
+        assert_close(rate[:slope_model.n_zeta], slope_model.zeta_dot(zeta, qdot))
+        assert_close(rate[slope_model.n_zeta:], slope_model.forward_dynamics(zeta, qdot, tau, f_ext))
+
+
+def python_rk4_step(slope_model, state, tau, f_ext, dt):
+    """The NumPy twin of compiled.rk4_step over SlopeModel (classical RK4, τ and F_ext held)."""
+    nz = slope_model.n_zeta
+
+    def rate(y):
+        zeta, qdot = y[:nz], y[nz:]
+        return np.concatenate([slope_model.zeta_dot(zeta, qdot),
+                               slope_model.forward_dynamics(zeta, qdot, tau, f_ext)])
+
+    k1 = rate(state)
+    k2 = rate(state + 0.5 * dt * k1)
+    k3 = rate(state + 0.5 * dt * k2)
+    k4 = rate(state + dt * k3)
+    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def test_rk4_trajectory_matches_python_rk4(models, rng):
+    """0.2 s at dt = 1 ms from rest-ish, torques held, F_ext = 20 N along X_B from t = 0.1 s."""
+    slope_model, model = models
+    zeta, qdot, tau, _ = random_state(rng, slope_model)
+    state = np.r_[zeta, 0.2 * qdot]
+    reference = state.copy()
+    dt = 1e-3
+    for step in range(200):
+        f_ext = np.r_[20.0, 0.0, 0.0, 0.0, 0.0, 0.0] if step >= 100 else None
+        state = model.rk4_step(state, tau, f_ext, dt)
+        reference = python_rk4_step(slope_model, reference, tau, f_ext, dt)
+        if step % 50 == 49:
+            assert_close(state, reference)
+    assert np.abs(state - np.r_[zeta, 0.2 * qdot]).max() > 1e-2  # it moved
+
+
+def test_rk4_step_in_place(models, rng):
+    slope_model, model = models
+    zeta, qdot, tau, f_ext = random_state(rng, slope_model)
+    state = np.r_[zeta, qdot]
+    expected = model.rk4_step(state, tau, f_ext, 1e-3)
+    compiled.rk4_step(model.params, model.workspace(), state, tau, f_ext, 1e-3, state)
+    np.testing.assert_array_equal(state, expected)
+
+
+# -------------------------------------------------------------------------------------- kinematics
+def test_pose_and_jacobian_match_slope_model(models, rng):
+    slope_model, model = models
+    for _ in range(5):
+        zeta = random_configuration(rng, slope_model)
+        pose, jacobian = model.pose_and_jacobian(zeta)
+        assert_close(pose, slope_model.pose(zeta))
+        assert_close(jacobian, slope_model.jacobian(zeta))
+        # and the paper's own chain (eq. 1 + DH), independent of Pinocchio
+        transform = forward_kinematics(slope_model.robot, zeta, slope_model.slope)
+        assert_close(pose, pose_from_transform(transform))
+
+
+def test_jacobian_dot_times_qdot_matches_slope_model(models, rng):
+    slope_model, model = models
+    for _ in range(5):
+        zeta, qdot, _, _ = random_state(rng, slope_model)
+        assert_close(model.jacobian_dot_times_qdot(zeta, qdot), slope_model.jacobian_dot(zeta, qdot) @ qdot)
+
+
+# --------------------------------------------------------------------------------- compiled caller
+@njit(cache=True)
+def _compiled_rollout(params, work, state, tau, f_ext, dt, n_steps, poses):
+    pose = np.empty(6)
+    jacobian = np.empty((6, tau.shape[0]))
+    for k in range(n_steps):
+        compiled.rk4_step(params, work, state, tau, f_ext, dt, state)
+        compiled.pose_and_jacobian(params, work, state[:params.joint_index.shape[0]], pose, jacobian)
+        poses[k] = pose
+    return state
+
+
+def test_a_compiled_caller_gets_the_wrapper_results(rng):
+    slope_model = SlopeModel(_robot(4), 30.0)
+    model = CompiledModel.from_model(slope_model)
+    zeta, qdot, tau, f_ext = random_state(rng, slope_model)
+    state = np.r_[zeta, qdot]
+    poses = np.empty((20, 6))
+    final = _compiled_rollout(model.params, model.workspace(), state.copy(), tau, f_ext, 1e-4, 20, poses)
+    expected = state
+    for k in range(20):
+        expected = model.rk4_step(expected, tau, f_ext, 1e-4)
+        np.testing.assert_array_equal(poses[k], model.pose_and_jacobian(expected[:model.n_zeta])[0])
+    np.testing.assert_array_equal(final, expected)
+
+
+# -------------------------------------------------------------------------------------------- checks
+def test_wrapper_checks_shapes():
+    model = CompiledModel.from_model(SlopeModel(_robot(4), 30.0))
+    with pytest.raises(ModelError, match=r"zeta must have shape \(9,\), got \(8,\)"):
+        model.mass_matrix(np.zeros(8))
+    with pytest.raises(ModelError, match=r"f_ext must have shape \(6,\), got \(3,\)"):
+        model.forward_dynamics(np.zeros(9), np.zeros(6), np.zeros(6), np.zeros(3))
+    with pytest.raises(ModelError, match=r"state must have shape \(15,\), got \(9,\)"):
+        model.rk4_step(np.zeros(9), np.zeros(6), None, 1e-3)
