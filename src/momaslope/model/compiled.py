@@ -565,7 +565,8 @@ def forward_dynamics(params, work, zeta, qdot, tau, f_ext, out):
 
 @njit(cache=True)
 def plant_rate(params, work, state, tau, f_ext, out):
-    """d/dt [ζ, q̇] = [S̄q̇, q̈] (2n+7,) into ``out`` for state = [ζ, q̇]: the RK4 right-hand side."""
+    """d/dt [ζ, q̇] = [S̄q̇, q̈] (2n+7,) into ``out`` (not aliasing ``state``) for state = [ζ, q̇]: the RK4
+    right-hand side."""
     joints = work.joints
     nz = joints.shape[0]
     _forward_dynamics(params.joint_index, params.joint_data, params.constants, joints, work.system, state, tau,
