@@ -1,0 +1,166 @@
+"""Time the compiled plant kernels (momaslope.model.compiled) on the builtin robot, 30° slope; records
+benchmarks/results/bench_compiled.txt.
+
+Run: `.venv/bin/python benchmarks/bench_compiled.py` (with `PYTHONPATH=src` if the package is not installed).
+
+Three ways of calling, in µs per call:
+
+* ``SlopeModel`` -- the Pinocchio path from Python, for reference;
+* ``wrapper``    -- :class:`CompiledModel` methods from Python (shape checks, new output arrays, dispatch);
+* ``njit loop``  -- the kernel called 10^5 times inside an ``@njit`` loop with a preallocated workspace, as a
+  compiled simulator calls it (the figure that matters: 1.2 million RK4 steps for the 12 s paper run at
+  T_s = 1e-5 s). The loop feeds each result back into the next input so nothing is hoisted.
+
+"with F_ext" applies 20 N along X_B at the end-effector (the paper's load from t = 2 s), which adds J to the
+forward dynamics. Figures are medians over repeats; single thread, not pinned (the machine is shared), so the
+load average at the start is recorded with the results.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import subprocess
+import time
+import timeit
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba import njit
+
+from momaslope import SlopeModel, load_robot
+from momaslope.model.compiled import CompiledModel, forward_dynamics, pose_and_jacobian, rk4_step
+
+RESULTS = Path(__file__).parent / "results" / "bench_compiled.txt"
+SLOPE_DEG = 30.0
+LOOP_CALLS = 10**5
+DT = 1e-5
+TARGET_RK4_US = 10.0
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{platform.platform()}, {platform.machine()} {cpu}, Python {platform.python_version()}, "
+            f"NumPy {np.__version__}, Numba {numba.__version__}")
+
+
+def commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True, cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+@njit(cache=True)
+def _loop_forward_dynamics(params, work, zeta, qdot, tau, f_ext, n_calls):
+    qddot = np.empty(qdot.shape[0])
+    checksum = 0.0
+    for _ in range(n_calls):
+        forward_dynamics(params, work, zeta, qdot, tau, f_ext, qddot)
+        for i in range(qdot.shape[0]):
+            qdot[i] += 1e-12 * qddot[i]
+        checksum += qddot[0]
+    return checksum
+
+
+@njit(cache=True)
+def _loop_pose_and_jacobian(params, work, zeta, n_calls):
+    pose = np.empty(6)
+    jacobian = np.empty((6, zeta.shape[0] - 3))
+    checksum = 0.0
+    for _ in range(n_calls):
+        pose_and_jacobian(params, work, zeta, pose, jacobian)
+        zeta[5] += 1e-12 * pose[0]
+        checksum += jacobian[0, 0]
+    return checksum
+
+
+@njit(cache=True)
+def _loop_rk4(params, work, state, tau, f_ext, dt, n_calls):
+    for _ in range(n_calls):
+        rk4_step(params, work, state, tau, f_ext, dt, state)
+    return state
+
+
+def loop_us(run, repeat: int = 7) -> float:
+    """Median over ``repeat`` runs of µs per call for ``run()`` doing LOOP_CALLS calls."""
+    run()  # compile / load from cache, warm up
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter_ns()
+        run()
+        times.append((time.perf_counter_ns() - t0) / LOOP_CALLS / 1e3)
+    return float(np.median(times))
+
+
+def python_us(function, repeat: int = 7, number: int = 2000) -> float:
+    function()
+    return float(np.median(timeit.repeat(function, repeat=repeat, number=number))) / number * 1e6
+
+
+def main() -> None:
+    load_average = os.getloadavg()[0]
+    model = SlopeModel(load_robot("pioneer3dx-powercube4"), SLOPE_DEG)
+    compiled = CompiledModel.from_model(model)
+    rng = np.random.default_rng(0)
+    zeta = rng.uniform(-1.0, 1.0, model.n_zeta)
+    qdot = rng.normal(scale=0.1, size=model.n_q)
+    tau = rng.normal(size=model.n_q)
+    force = np.r_[20.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    none = np.zeros(6)
+    state = np.r_[zeta, qdot]
+    params, work = compiled.params, compiled.workspace()
+
+    rows = []
+    for label, f_ext in (("", none), (" with F_ext", force)):
+        f_arg = None if f_ext is none else f_ext
+        rows.append((f"forward_dynamics{label}",
+                     python_us(lambda: model.forward_dynamics(zeta, qdot, tau, f_arg)),
+                     python_us(lambda: compiled.forward_dynamics(zeta, qdot, tau, f_arg)),
+                     loop_us(lambda: _loop_forward_dynamics(params, work, zeta.copy(), qdot.copy(), tau, f_ext,
+                                                            LOOP_CALLS))))
+    rows.append(("pose_and_jacobian", python_us(lambda: (model.pose(zeta), model.jacobian(zeta))),
+                 python_us(lambda: compiled.pose_and_jacobian(zeta)),
+                 loop_us(lambda: _loop_pose_and_jacobian(params, work, zeta.copy(), LOOP_CALLS))))
+    for label, f_ext in (("", none), (" with F_ext", force)):
+        rows.append((f"rk4_step{label}", float("nan"),
+                     python_us(lambda: compiled.rk4_step(state, tau, f_ext, DT)),
+                     loop_us(lambda: _loop_rk4(params, work, state.copy(), tau, f_ext, DT, LOOP_CALLS))))
+
+    header = f"{'call':30s} {'SlopeModel µs':>14s} {'wrapper µs':>11s} {'njit loop µs':>13s}"
+    lines = [header, "-" * len(header)]
+    for name, reference, wrapper, loop in rows:
+        reference_text = "-" if np.isnan(reference) else f"{reference:.1f}"
+        lines.append(f"{name:30s} {reference_text:>14s} {wrapper:11.2f} {loop:13.2f}")
+    worst_rk4 = max(loop for name, _, _, loop in rows if name.startswith("rk4_step"))
+    verdict = "within" if worst_rk4 < TARGET_RK4_US else "OVER"
+    lines.append(f"rk4_step in a compiled loop: {worst_rk4:.2f} µs, {verdict} the {TARGET_RK4_US:.0f} µs target; "
+                 f"1.2e6 steps (12 s at T_s = {DT:g} s) ≈ {1.2e6 * worst_rk4 * 1e-6:.1f} s of plant integration")
+    text = "\n".join([
+        f"bench_compiled  {model.robot.name}, n = {model.n_joints}, slope {SLOPE_DEG:g}°, "
+        f"njit loops of {LOOP_CALLS} calls, RK4 dt = {DT:g} s",
+        f"date     {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
+        f"commit   {commit()}",
+        f"machine  {machine()}",
+        "run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
+        f"         load average at start {load_average:.2f} on {os.cpu_count()} CPUs",
+        "",
+        *lines,
+    ])
+    print(text)
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(text + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
