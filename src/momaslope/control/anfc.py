@@ -407,3 +407,15 @@ class ANFC(_TaskSpaceController):
         g_hat = self.nfs.adapt(chi, errors.gamma, dt, self.gamma_w, self.gamma_center, self.gamma_sigma)
         self._integral += dt * errors.gamma
         return self._output(x, x_dot, jac_full, errors, chi, g_hat, integral, f_ext, self._no_rate)
+
+    def signals_at(self, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, *, integral: np.ndarray,
+                   compensation: np.ndarray, f_ext: np.ndarray | None = None) -> ControlOutput:
+        """The output of eq. (17) at (ζ, q̇) with ∫γ and ĝ given explicitly instead of taken from the state.
+
+        Used to rebuild the logged signals of a compiled run from the ∫γ and ĝ it recorded; the state
+        rate is not formed (NaN).
+        """
+        zeta, qdot, x, x_dot, jac_full, errors = self._measure(zeta, qdot, reference)
+        chi = self._chi(zeta, qdot, x, x_dot, reference, errors)
+        return self._output(x, x_dot, jac_full, errors, chi, np.asarray(compensation, dtype=float),
+                            np.asarray(integral, dtype=float), f_ext, self._no_rate)

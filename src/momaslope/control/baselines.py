@@ -81,6 +81,14 @@ class TaskSpacePID(_TaskSpaceController):
         advance(self, output, dt)
         return output
 
+    def signals_at(self, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, *, integral: np.ndarray,
+                   compensation=None, f_ext: np.ndarray | None = None) -> ControlOutput:
+        """The output at (ζ, q̇) with ∫γ given explicitly (to rebuild the signals of a compiled run)."""
+        zeta, qdot, x, x_dot, jac_full, errors = self._measure(zeta, qdot, reference)
+        return self._assemble(x, x_dot, jac_full, errors, np.asarray(integral, dtype=float), f_ext,
+                              errors.gamma.copy(), compensation=self._compensation(zeta, qdot, errors),
+                              compensation_name="g")
+
 
 def scaled_robot(robot, mass_scale: float):
     """A copy of ``robot`` with every body, wheel and link mass and inertia multiplied by ``mass_scale``.

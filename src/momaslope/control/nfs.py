@@ -286,6 +286,12 @@ class NeuralFuzzySystem:
         self.widths = snapshot.parameters[n:].reshape(self._shape)
         self._theta[:n] = snapshot.parameters[:n]
 
+    def kernel_arrays(self):
+        """The internal arrays (centers, widths, inv_widths, weights, phi, g) that the Numba kernels of
+        :mod:`momaslope.control._nfs_kernels` update in place, for compiled callers. Not copies: a caller
+        that writes them must keep ``inv_widths == 1/widths`` and widths >= ``sigma_floor``."""
+        return (self._centers, self._widths, self._inv_widths, self._weights, self._phi, self._g)
+
     def __repr__(self):
         k, r, i = self._shape
         return (f"NeuralFuzzySystem(n_outputs={k}, n_rules={r}, n_inputs={i}, "

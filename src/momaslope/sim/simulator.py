@@ -29,7 +29,7 @@ from ..model import SlopeModel
 from ..model.kinematics import wrap_angle
 from .disturbances import Disturbances
 
-__all__ = ["SimulationSettings", "Result", "simulate", "column_names"]
+__all__ = ["SimulationSettings", "Result", "simulate", "column_names", "record_sample", "check_sample"]
 
 _POSE_NAMES = ("p_x", "p_y", "p_z", "euler_phi", "euler_theta", "euler_psi")
 
@@ -103,6 +103,58 @@ class _Log:
         return {name: np.asarray(values[:length], dtype=float) for name, values in self.rows.items()}
 
 
+def record_sample(log: "_Log", plant: SlopeModel, names: dict, t: float, plant_state: np.ndarray,
+                  ref: Reference, output, tau_disturbance, force):
+    """Append one row of every logged signal; return the pose error (6,) and cond(J) for the checks."""
+    n_zeta = plant.n_zeta
+    zeta, qdot = plant_state[:n_zeta], plant_state[n_zeta:]
+    pose = plant.pose(zeta)
+    jacobian = plant.jacobian(zeta)
+    velocity = jacobian @ qdot
+    log.add("t", t)
+    log.add_block("", names["zeta"], zeta)
+    log.add_block("", names["qdot"], qdot)
+    log.add_block("", names["pose"], pose)
+    log.add_block("", [f"{name}_d" for name in names["pose"]], ref.pose)
+    log.add_block("v_", names["pose"], velocity)
+    log.add_block("v_", [f"{name}_d" for name in names["pose"]], ref.velocity)
+    error = pose - ref.pose
+    error[3:] = wrap_angle(error[3:])
+    log.add_block("e_", names["pose"], error)
+    log.add_block("de_", names["pose"], velocity - ref.velocity)
+    log.add_block("tau_", names["actuators"], output.tau)
+    log.add_block("tau_dist_", names["actuators"], tau_disturbance)
+    log.add_block("f_ext_", ["x", "y", "z", "phi", "theta", "psi"], force)
+    condition = float(np.linalg.cond(jacobian))
+    log.add("jacobian_condition", condition)
+    for key, value in output.signals.items():
+        values = np.ravel(value)
+        if values.size == 1:
+            log.add(f"ctrl_{key}", float(values[0]))
+        else:
+            for index, item in enumerate(values):
+                log.add(f"ctrl_{key}_{index}", float(item))
+    return error, condition
+
+
+def check_sample(settings: SimulationSettings, t: float, plant_state: np.ndarray, error: np.ndarray,
+                 condition: float | None) -> None:
+    """Raise :class:`SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
+    if not np.all(np.isfinite(plant_state)):
+        raise SimulationDiverged(t, "non-finite state")
+    if condition is not None and not condition < settings.max_jacobian_condition:
+        raise SimulationDiverged(t, f"singular Jacobian (cond(J) = {condition:.3g} > "
+                                    f"{settings.max_jacobian_condition:.3g})")
+    position_error = float(np.linalg.norm(error[:3]))
+    if not position_error <= settings.max_position_error_m:
+        raise SimulationDiverged(t, f"runaway position error {position_error:.3g} m > "
+                                    f"{settings.max_position_error_m:g} m")
+    orientation_error = float(np.abs(error[3:]).max())
+    if not orientation_error <= math.radians(settings.max_orientation_error_deg):
+        raise SimulationDiverged(t, f"runaway orientation error {math.degrees(orientation_error):.3g}° > "
+                                    f"{settings.max_orientation_error_deg:g}°")
+
+
 def _rk4(derivative: Callable[[np.ndarray], np.ndarray], state: np.ndarray, dt: float) -> np.ndarray:
     k1 = derivative(state)
     k2 = derivative(state + 0.5 * dt * k1)
@@ -137,7 +189,6 @@ def simulate(plant: SlopeModel, controller: Controller, reference: Callable[[flo
     state = np.concatenate([np.asarray(zeta0, dtype=float), np.asarray(qdot0, dtype=float)])
     log = _Log()
     failure = None
-    max_orientation = math.radians(settings.max_orientation_error_deg)
     start = _time.perf_counter()
 
     def plant_rate(plant_state, tau, force):
@@ -148,48 +199,10 @@ def simulate(plant: SlopeModel, controller: Controller, reference: Callable[[flo
         return disturbances.force(t) if controller_measures_force else None
 
     def record(t, plant_state, ref, output, tau_disturbance, force):
-        zeta, qdot = plant_state[:n_zeta], plant_state[n_zeta:]
-        pose = plant.pose(zeta)
-        jacobian = plant.jacobian(zeta)
-        velocity = jacobian @ qdot
-        log.add("t", t)
-        log.add_block("", names["zeta"], zeta)
-        log.add_block("", names["qdot"], qdot)
-        log.add_block("", names["pose"], pose)
-        log.add_block("", [f"{name}_d" for name in names["pose"]], ref.pose)
-        log.add_block("v_", names["pose"], velocity)
-        log.add_block("v_", [f"{name}_d" for name in names["pose"]], ref.velocity)
-        error = pose - ref.pose
-        error[3:] = wrap_angle(error[3:])
-        log.add_block("e_", names["pose"], error)
-        log.add_block("de_", names["pose"], velocity - ref.velocity)
-        log.add_block("tau_", names["actuators"], output.tau)
-        log.add_block("tau_dist_", names["actuators"], tau_disturbance)
-        log.add_block("f_ext_", ["x", "y", "z", "phi", "theta", "psi"], force)
-        log.add("jacobian_condition", float(np.linalg.cond(jacobian)))
-        for key, value in output.signals.items():
-            values = np.ravel(value)
-            if values.size == 1:
-                log.add(f"ctrl_{key}", float(values[0]))
-            else:
-                for index, item in enumerate(values):
-                    log.add(f"ctrl_{key}_{index}", float(item))
-        return error, log.rows["jacobian_condition"][-1]
+        return record_sample(log, plant, names, t, plant_state, ref, output, tau_disturbance, force)
 
     def check(t, plant_state, error, condition):
-        if not np.all(np.isfinite(plant_state)):
-            raise SimulationDiverged(t, "non-finite state")
-        if condition is not None and not condition < settings.max_jacobian_condition:
-            raise SimulationDiverged(t, f"singular Jacobian (cond(J) = {condition:.3g} > "
-                                        f"{settings.max_jacobian_condition:.3g})")
-        position_error = float(np.linalg.norm(error[:3]))
-        if not position_error <= settings.max_position_error_m:
-            raise SimulationDiverged(t, f"runaway position error {position_error:.3g} m > "
-                                        f"{settings.max_position_error_m:g} m")
-        orientation_error = float(np.abs(error[3:]).max())
-        if not orientation_error <= max_orientation:
-            raise SimulationDiverged(t, f"runaway orientation error {math.degrees(orientation_error):.3g}° > "
-                                        f"{settings.max_orientation_error_deg:g}°")
+        check_sample(settings, t, plant_state, error, condition)
 
     try:
         if continuous:
