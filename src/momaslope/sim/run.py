@@ -229,10 +229,19 @@ def build_run(scenario: Scenario) -> RunSetup:
 
 def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = None) -> Result:
     """Build and simulate ``scenario``; the Result's metadata names the robot, controller and seed."""
+    from .fast import simulate_compiled, supports
     setup = setup or build_run(scenario)
-    result = simulate(setup.plant, setup.controller, setup.reference, setup.disturbances,
-                      setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
-                      controller_measures_force=scenario.controller.measured_force, progress=progress)
+    engine = scenario.integration.engine
+    compiled = engine != "python" and supports(setup.controller, setup.reference, setup.disturbances,
+                                                   setup.settings)
+    if engine == "compiled" and not compiled:
+        raise ScenarioError("field 'integration.engine' = \"compiled\" needs integration.mode = \"sampled\", "
+                            "controller.name = \"anfc\" or \"pid\" and integration.reference_step_s > 0")
+    runner = simulate_compiled if compiled else simulate
+    result = runner(setup.plant, setup.controller, setup.reference, setup.disturbances,
+                    setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
+                    controller_measures_force=scenario.controller.measured_force, progress=progress)
+    result.metadata["engine"] = "compiled" if compiled else "python"
     result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,
                            seed=scenario.seed, slope_deg=scenario.slope_deg)
     return result

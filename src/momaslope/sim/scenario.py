@@ -141,6 +141,9 @@ class IntegrationSchema(_Strict):
     """``[integration]``: fixed-step RK4; a sampled controller (zero-order hold) or one inside the ODE."""
 
     mode: Literal["sampled", "continuous"] = "sampled"
+    # "compiled": the Numba loop (sampled mode, ANFC or PID); "python": the reference loop; "auto": compiled
+    # where it applies. Both give the same columns (to ~1e-9, tested).
+    engine: Literal["auto", "compiled", "python"] = "auto"
     control_period_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 1e-4
     substeps: Annotated[int, Field(ge=1, le=1000)] = 1
     log_period_s: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.005
