@@ -67,8 +67,9 @@ class AnfcSchema(_Strict):
     gamma_w: NonNegative = 0.2
     gamma_center: NonNegative = 0.1
     gamma_sigma: NonNegative = 0.1
-    inputs: Annotated[list[Literal["zeta", "zeta_dot", "x_d", "x_d_dot", "x_d_ddot"]], Field(min_length=1)] = \
-        list(CHI_BLOCKS)
+    # blocks of χ: the paper's five by default; also qdot, x, x_dot, x_gamma_dot, x_gamma_ddot (see ANFC)
+    inputs: Annotated[list[Literal["zeta", "zeta_dot", "qdot", "x", "x_dot", "x_d", "x_d_dot", "x_d_ddot",
+                                   "x_gamma_dot", "x_gamma_ddot"]], Field(min_length=1)] = list(CHI_BLOCKS)
     initialization: Literal["evenly-spaced", "experience"] = "evenly-spaced"
     chi_margin: NonNegative = 0.1
     g_lower: Union[Finite, list[Finite]] = -50.0
@@ -106,7 +107,7 @@ class ControllerSchema(_Strict):
     ki: NonNegativeGain = 10.0
     lambda_: Gain = Field(default=2.0, alias="lambda")
     k_epsilon: NonNegativeGain = 0.0
-    boundary_layer: NonNegative = 0.0
+    boundary_layer: NonNegativeGain = 0.0
     measured_force: bool = False
     task_indices: Union[Annotated[list[Annotated[int, Field(ge=0, le=5)]], Field(min_length=1, max_length=6)],
                         None] = None

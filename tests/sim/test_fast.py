@@ -1,0 +1,61 @@
+"""The compiled sampled loop against the Python loop (the reference): same columns, same values, same failures."""
+
+import numpy as np
+import pytest
+
+from momaslope import ScenarioError
+from momaslope.sim.run import run_scenario
+from momaslope.sim.scenario import load_scenario
+
+from ..helpers import REDUCED
+
+
+def both(*overrides):
+    results = {}
+    for engine in ("python", "compiled"):
+        scenario = load_scenario("paper", overrides=REDUCED + list(overrides) + [f"integration.engine={engine}"])
+        results[engine] = run_scenario(scenario)
+        assert results[engine].metadata["engine"] == engine
+    return results["python"], results["compiled"]
+
+
+def assert_same_columns(python, compiled, rtol=1e-9):
+    assert list(python.columns) == list(compiled.columns)
+    for name, reference in python.columns.items():
+        scale = max(np.abs(reference).max(), 1e-3)  # columns that are round-off around 0 compare absolutely
+        np.testing.assert_allclose(compiled.columns[name], reference, rtol=0, atol=rtol * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("overrides", [
+    ["controller.name=anfc"],
+    ["controller.name=pid"],
+    ["controller.name=anfc", "controller.measured_force=true", "controller.k_epsilon=[5,5,5,0.5,0.5,0.5]",
+     "controller.boundary_layer=[0.01,0.01,0.01,0,0,0.2]", "integration.substeps=2"],
+    ["controller.name=anfc", "controller.anfc.initialization=evenly-spaced",
+     "controller.anfc.inputs=['qdot','x_gamma_dot','x_gamma_ddot','x','x_dot']"],
+    ["controller.name=pid", "disturbances.noise.enabled=false", "disturbances.force.enabled=false"],
+], ids=["anfc", "pid", "anfc-measured-force-keps", "anfc-eq14-other-inputs", "pid-undisturbed"])
+def test_compiled_loop_reproduces_the_python_loop(overrides):
+    python, compiled = both(*overrides)
+    assert python.status == compiled.status == "completed"
+    assert_same_columns(python, compiled)
+
+
+def test_longer_anfc_run_stays_together():
+    python, compiled = both("controller.name=anfc", "duration_s=0.08", "integration.log_period_s=0.01")
+    assert_same_columns(python, compiled, rtol=1e-8)
+
+
+def test_same_failure_time_and_cause():
+    python, compiled = both("controller.name=pid", "integration.control_period_s=1e-4")
+    assert python.status == compiled.status == "diverged"
+    assert compiled.failure.time_s == pytest.approx(python.failure.time_s)
+    assert compiled.failure.cause.split(" ")[:2] == python.failure.cause.split(" ")[:2]
+    assert compiled.time.size == python.time.size
+
+
+def test_compiled_engine_refuses_what_it_cannot_run():
+    scenario = load_scenario("paper", overrides=REDUCED + ["controller.name=sliding-mode",
+                                                           "integration.engine=compiled"])
+    with pytest.raises(ScenarioError, match="integration.engine"):
+        run_scenario(scenario)
