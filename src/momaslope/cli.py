@@ -171,7 +171,8 @@ def run_command(scenario: str, controller, out_dir, seed, overrides, figures: bo
             bar.close()
         force = resolved.disturbances.force
         metrics = compute_metrics(result, torque_limits=setup.robot.torque_limits, n_joints=setup.plant.n_joints,
-                                  force_start_s=force.start_s if force.enabled else None)
+                                  force_start_s=force.start_s if force.enabled else None,
+                                  recovery_tolerance_mm=resolved.metrics.recovery_tolerance_mm)
         metrics.update(scenario=resolved.name, controller=resolved.controller.name, seed=resolved.seed,
                        robot=resolved.robot, slope_deg=resolved.slope_deg)
         write_timeseries(folder.file(TIMESERIES), result)

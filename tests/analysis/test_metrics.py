@@ -54,3 +54,13 @@ def test_not_recovered():
     metrics = compute_metrics(synthetic_result(time, error), torque_limits=np.full(6, 100.0), n_joints=4,
                               force_start_s=1.0)
     assert metrics["recovered"] is False and metrics["recovery_time_s"] is None
+
+
+def test_recovery_tolerance_floor():
+    """An error that never leaves 1 mm counts as recovered at once with a 1 mm tolerance."""
+    time = np.linspace(0.0, 2.0, 201)
+    error = np.where(time < 1.0, 1e-5, 2e-4)
+    metrics = compute_metrics(synthetic_result(time, error), torque_limits=np.full(6, 100.0), n_joints=4,
+                              force_start_s=1.0, recovery_tolerance_mm=1.0)
+    assert metrics["recovered"] is True and metrics["recovery_time_s"] == 0.0
+    assert metrics["recovery_band_mm"] == 1.0

@@ -6,7 +6,7 @@ Definitions (documented in the README as well):
   component wrapped to (−180°, 180°] (deg); RMS over the logged samples, uniformly spaced in time;
 * force step at t_on: ``position_error_at_force_step_mm`` = ‖e_p(t_on)‖; ``peak_position_error_after_force_mm``
   = max over t ≥ t_on; the recovery band is the pre-step level (max ‖e_p‖ over the 0.5 s before t_on)
-  plus 10 % of the rise above it; ``recovery_time_s`` = the last time ‖e_p‖ is outside the band, minus t_on
+  plus 10 % of the rise above it, but at least ``recovery_tolerance_mm``; ``recovery_time_s`` = the last time ‖e_p‖ is outside the band, minus t_on
   (``None`` with ``recovered = false`` if it is still outside at the end);
 * torques: RMS over all actuators and samples, the peak |τ|, and per actuator the fraction of time beyond
   its limit (limits are reported, never clipped).
@@ -31,7 +31,7 @@ def _rms(values: np.ndarray) -> float:
 
 
 def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
-                    force_start_s: float | None) -> dict:
+                    force_start_s: float | None, recovery_tolerance_mm: float = 0.0) -> dict:
     """The metrics dictionary written to ``metrics.json`` and shown in the summary table."""
     time = result.time
     position_error = np.linalg.norm(result.block("e_", POSITION), axis=1) * 1e3
@@ -66,11 +66,12 @@ def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
         "wall_time_s": result.wall_time_s,
         "real_time_factor": result.real_time_factor,
     }
-    metrics.update(_force_step_metrics(time, position_error, force_start_s))
+    metrics.update(_force_step_metrics(time, position_error, force_start_s, recovery_tolerance_mm))
     return metrics
 
 
-def _force_step_metrics(time: np.ndarray, position_error: np.ndarray, start: float | None) -> dict:
+def _force_step_metrics(time: np.ndarray, position_error: np.ndarray, start: float | None,
+                        tolerance_mm: float) -> dict:
     empty = {"force_start_s": start, "position_error_at_force_step_mm": None,
              "peak_position_error_after_force_mm": None, "recovery_time_s": None, "recovered": None}
     if start is None or time.size == 0 or start > time[-1]:
@@ -80,7 +81,7 @@ def _force_step_metrics(time: np.ndarray, position_error: np.ndarray, start: flo
     level = float(before.max()) if before.size else float(position_error[at])
     after = position_error[at:]
     peak = float(after.max())
-    band = level + 0.1 * max(peak - level, 0.0)
+    band = max(level + 0.1 * max(peak - level, 0.0), tolerance_mm)
     outside = np.nonzero(after > band)[0]
     if outside.size == 0:
         recovery, recovered = 0.0, True

@@ -169,6 +169,12 @@ class LimitsSchema(_Strict):
     max_jacobian_condition: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 1e6
 
 
+class MetricsSchema(_Strict):
+    """``[metrics]``: how the summary judges the force-step recovery."""
+
+    recovery_tolerance_mm: NonNegative = 1.0
+
+
 class Scenario(_Strict):
     """A whole run. See ``momaslope/sim/data/paper.toml`` for every key with its justification."""
 
@@ -185,6 +191,7 @@ class Scenario(_Strict):
     integration: IntegrationSchema = IntegrationSchema()
     initial: InitialSchema = InitialSchema()
     limits: LimitsSchema = LimitsSchema()
+    metrics: MetricsSchema = MetricsSchema()
 
     @model_validator(mode="after")
     def _consistent(self):
