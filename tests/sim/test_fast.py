@@ -30,7 +30,7 @@ def assert_same_columns(python, compiled, rtol=1e-9):
     ["controller.name=anfc"],
     ["controller.name=pid"],
     ["controller.name=anfc", "controller.measured_force=true", "controller.k_epsilon=[5,5,5,0.5,0.5,0.5]",
-     "controller.boundary_layer=[0.01,0.01,0.01,0,0,0.2]", "integration.substeps=2"],
+     "controller.boundary_layer=[0.01,0.01,0.01,0.1,0.1,0.2]", "integration.substeps=2"],
     ["controller.name=anfc", "controller.anfc.initialization=evenly-spaced",
      "controller.anfc.inputs=['qdot','x_gamma_dot','x_gamma_ddot','x','x_dot']"],
     ["controller.name=pid", "disturbances.noise.enabled=false", "disturbances.force.enabled=false"],
@@ -59,3 +59,13 @@ def test_compiled_engine_refuses_what_it_cannot_run():
                                                            "integration.engine=compiled"])
     with pytest.raises(ScenarioError, match="integration.engine"):
         run_scenario(scenario)
+
+
+def test_multirate_nfs_update_matches_between_engines():
+    python, compiled = both("controller.name=anfc", "controller.anfc.update_period_s=0.0001")
+    assert_same_columns(python, compiled)
+    g_hat = python.columns["ctrl_g_hat_0"]
+    # ĝ is held for 10 control periods: with 1 ms logging every logged value is a fresh update, but the
+    # 10 µs-sampled control uses it; a multirate run differs from the every-period run.
+    every = run_scenario(load_scenario("paper", overrides=REDUCED + ["controller.name=anfc"]))
+    assert not np.array_equal(every.columns["ctrl_g_hat_0"], g_hat)

@@ -255,6 +255,10 @@ class ANFC(_TaskSpaceController):
         controlled rows only.
     task_indices : the m = n+2 rows of x = [p_x, p_y, p_z, φ, θ, ψ] that are controlled (default all six,
         which requires n = 4); J is then the square m×(n+2) submatrix.
+    update_every : sampled use only: the NFS is evaluated and adapted (one Euler step of eq. 19 over
+        ``update_every``·dt) at every ``update_every``-th call of :meth:`compute`, and ĝ is held in between,
+        while the rest of eq. (17) runs every call. 1 (default) adapts at every call, as the paper's
+        continuous law discretised at the control period. :meth:`evaluate` (continuous use) ignores it.
 
     Raises
     ------
@@ -275,8 +279,12 @@ class ANFC(_TaskSpaceController):
 
     def __init__(self, model, *, nfs: NeuralFuzzySystem, k_p=100.0, k_i=10.0, lam=2.0, k_eps=0.0,
                  boundary_layer=0.0, gamma_w=0.2, gamma_center=0.1, gamma_sigma=0.1,
-                 measured_force: bool = False, inputs=DEFAULT_INPUTS, task_indices=None):
+                 measured_force: bool = False, inputs=DEFAULT_INPUTS, task_indices=None, update_every: int = 1):
         inputs = self._check_inputs(inputs)
+        if isinstance(update_every, bool) or not isinstance(update_every, Integral) or update_every < 1:
+            raise ValueError(f"update_every must be an integer >= 1, got {update_every!r}")
+        self.update_every = int(update_every)
+        self._calls = 0
         super().__init__(model, k_p=k_p, k_i=k_i, lam=lam, k_eps=k_eps, boundary_layer=boundary_layer,
                          measured_force=measured_force, task_indices=task_indices,
                          extra_kinematics=("zeta_dot",) if "zeta_dot" in inputs else ())
@@ -326,6 +334,7 @@ class ANFC(_TaskSpaceController):
         """∫γ ← 0 and the NFS parameters ← their values at construction."""
         self._integral[:] = 0.0
         self.nfs.restore(self._initial)
+        self._calls = 0
 
     def get_state(self) -> np.ndarray:
         """[∫γ (m,), NFS parameter vector (P,)], a copy."""
@@ -404,7 +413,11 @@ class ANFC(_TaskSpaceController):
         zeta, qdot, x, x_dot, jac_full, errors = self._measure(zeta, qdot, reference)
         chi = self._chi(zeta, qdot, x, x_dot, reference, errors)
         integral = self._integral.copy()
-        g_hat = self.nfs.adapt(chi, errors.gamma, dt, self.gamma_w, self.gamma_center, self.gamma_sigma)
+        if self._calls % self.update_every == 0:
+            self._held_g_hat = self.nfs.adapt(chi, errors.gamma, dt * self.update_every, self.gamma_w,
+                                              self.gamma_center, self.gamma_sigma)
+        g_hat = self._held_g_hat.copy()
+        self._calls += 1
         self._integral += dt * errors.gamma
         return self._output(x, x_dot, jac_full, errors, chi, g_hat, integral, f_ext, self._no_rate)
 

@@ -85,8 +85,11 @@ def _disturbance(t, noise, noise_step, force, force_window, tau_out, force_out):
 @njit(cache=True)
 def _control(params, work, state, t, period, coefficients, ref_step, gains, rows, flags, blocks,
              nfs_scalars, centers, widths, inv_widths, weights, phi, g, integral, measured_force_value,
-             pose, jacobian, x_dot, ref, errors, chi, tau, adapt):
-    """One evaluation of eq. (17) (ANFC, or PID when flags[1] == 0); with adapt, also the Euler step."""
+             pose, jacobian, x_dot, ref, errors, chi, tau, nfs_mode, nfs_dt, step_integral):
+    """One evaluation of eq. (17) (ANFC, or PID when flags[1] == 0).
+
+    nfs_mode: 0 hold ĝ, 1 evaluate and adapt (Euler step of nfs_dt), 2 evaluate only; step_integral: advance
+    ∫γ by one control period."""
     n_q = jacobian.shape[1]
     n_zeta = n_q + 3
     m = rows.shape[0]
@@ -110,7 +113,7 @@ def _control(params, work, state, t, period, coefficients, ref_step, gains, rows
         row = rows[r]
         gamma[r] = errors[1, row] + lam[r] * errors[0, row]
     use_nfs = flags[1] == 1
-    if use_nfs:
+    if use_nfs and nfs_mode != 0:
         position = 0
         for b in range(blocks.shape[0]):
             code = blocks[b]
@@ -154,8 +157,8 @@ def _control(params, work, state, t, period, coefficients, ref_step, gains, rows
                         value = ref[2, row] - lam[r] * errors[1, row]
                     chi[position] = value
                     position += 1
-        if adapt:
-            nfs_adapt(chi, gamma[:m], period, nfs_scalars[0], nfs_scalars[1], nfs_scalars[2], nfs_scalars[3],
+        if nfs_mode == 1:
+            nfs_adapt(chi, gamma[:m], nfs_dt, nfs_scalars[0], nfs_scalars[1], nfs_scalars[2], nfs_scalars[3],
                       centers, widths, inv_widths, weights, phi, g)
         else:
             nfs_value(chi, centers, inv_widths, weights, phi, g)
@@ -180,7 +183,7 @@ def _control(params, work, state, t, period, coefficients, ref_step, gains, rows
             for i in range(6):
                 acc += jacobian[i, j] * measured_force_value[i]
             tau[j] = tau[j] - acc
-    if adapt:
+    if step_integral:
         for r in range(m):
             integral[r] += period * gamma[r]
 
@@ -188,7 +191,7 @@ def _control(params, work, state, t, period, coefficients, ref_step, gains, rows
 @njit(cache=True)
 def _loop(params, work, state, steps, period, substeps, log_every, coefficients, ref_step, noise, noise_step,
           force, force_window, gains, rows, flags, blocks, nfs_scalars, centers, widths, inv_widths, weights,
-          phi, g, integral, limits, log_state, log_values, scratch6, jacobian, chi):
+          phi, g, integral, limits, log_state, log_values, scratch6, jacobian, chi, update_every, first_call):
     """Run the loop; log rows hold [t, state | τ, τ_dist, F, x_d, ẋ_d, ẍ_d, ∫γ (before), ĝ]. Returns
     (rows logged, failure code, failure step)."""
     n_q = jacobian.shape[1]
@@ -209,9 +212,15 @@ def _loop(params, work, state, steps, period, substeps, log_every, coefficients,
             _disturbance(t, noise, noise_step, force, force_window, tau_dist, measured)
         for r in range(m):
             integral_before[r] = integral[r]
+        if final:
+            nfs_mode = 2
+        elif (first_call + k) % update_every == 0:
+            nfs_mode = 1
+        else:
+            nfs_mode = 0
         _control(params, work, state, t, period, coefficients, ref_step, gains, rows, flags, blocks, nfs_scalars,
                  centers, widths, inv_widths, weights, phi, g, integral, measured, pose, jacobian, x_dot, ref,
-                 errors, chi, tau, not final)
+                 errors, chi, tau, nfs_mode, period * update_every, not final)
         finite = True
         for j in range(n_q):
             if not np.isfinite(tau[j]):
@@ -304,7 +313,11 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
         nfs_scalars = np.array([controller.gamma_w, controller.gamma_center, controller.gamma_sigma,
                                 controller.nfs.sigma_floor])
         chi = np.zeros(centers.shape[2])
+        update_every, first_call = controller.update_every, controller._calls
+        if first_call % update_every != 0:
+            g[:] = controller._held_g_hat
     else:
+        update_every, first_call = 1, 0
         blocks = np.zeros(0, dtype=np.int64)
         centers = widths = inv_widths = np.zeros((1, 1, 1))
         weights = phi = np.zeros((1, 1))
@@ -329,10 +342,12 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
         params, work, state, steps, period, settings.substeps, log_every, sampled.coefficients, sampled.step_s,
         noise, noise_step, force, force_window, gains, rows, flags, blocks, nfs_scalars, centers, widths,
         inv_widths, weights, phi, g, integral, limits, log_state, log_values, np.zeros((3, 6)),
-        np.zeros((6, n_q)), chi)
+        np.zeros((6, n_q)), chi, update_every, first_call)
     # write ∫γ back into the controller (the NFS arrays were updated in place)
     if is_anfc:
         controller._integral[:] = integral
+        controller._calls = first_call + (fail_step if code else steps)
+        controller._held_g_hat = g.copy()
     else:
         controller.set_state(integral)
     log = _Log()

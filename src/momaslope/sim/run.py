@@ -148,7 +148,7 @@ def _controller(scenario: Scenario, plant: SlopeModel, trajectory: TaskTrajector
             return ANFC(plant, nfs=nfs, k_i=options.ki, k_eps=options.k_epsilon,
                         boundary_layer=options.boundary_layer, gamma_w=options.anfc.gamma_w,
                         gamma_center=options.anfc.gamma_center, gamma_sigma=options.anfc.gamma_sigma,
-                        inputs=tuple(options.anfc.inputs), **shared)
+                        inputs=tuple(options.anfc.inputs), update_every=scenario.nfs_update_every, **shared)
         if options.name == "pid":
             return TaskSpacePID(plant, k_i=options.ki, k_eps=options.k_epsilon,
                                 boundary_layer=options.boundary_layer, **shared)

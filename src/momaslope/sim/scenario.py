@@ -74,6 +74,9 @@ class AnfcSchema(_Strict):
     chi_margin: NonNegative = 0.1
     g_lower: Union[Finite, list[Finite]] = -50.0
     g_upper: Union[Finite, list[Finite]] = 50.0
+    # sampled mode: adapt the NFS (and refresh ĝ) every update_period_s, a whole number of control periods;
+    # 0 = every control period. ĝ is held in between; the rest of eq. (17) runs every control period.
+    update_period_s: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
     width_scale: Positive = 3.0
     nominal_mass_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 1.0
     sigma_floor: Positive = 1e-6
@@ -199,7 +202,19 @@ class Scenario(_Strict):
         if abs(ratio - round(ratio)) > 1e-6 * ratio:
             raise ValueError(f"duration_s ({self.duration_s:g}) must be a whole number of "
                              f"integration.control_period_s ({self.integration.control_period_s:g})")
+        update = self.controller.anfc.update_period_s
+        if update > 0:
+            ratio = update / self.integration.control_period_s
+            if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+                raise ValueError(f"controller.anfc.update_period_s ({update:g}) must be a whole number of "
+                                 f"integration.control_period_s ({self.integration.control_period_s:g})")
         return self
+
+    @property
+    def nfs_update_every(self) -> int:
+        """Control periods per NFS update (1 when ``controller.anfc.update_period_s`` is 0)."""
+        update = self.controller.anfc.update_period_s
+        return 1 if update == 0 else int(round(update / self.integration.control_period_s))
 
     def trajectory_parameters(self) -> TrajectoryParameters:
         """The reference motion with this scenario's duration."""
