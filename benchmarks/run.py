@@ -1,0 +1,155 @@
+"""The speed figures of issue 5, measured in one process on one core; recorded in benchmarks/results/.
+
+Run: `make bench-run` or `.venv/bin/python benchmarks/run.py [--skip-full]`.
+
+Measures µs per NFS step (value + gradients + adaptation, eq. 10/16/19), per plant derivative (eq. 7
+reduced, compiled and Pinocchio), per controller call (Python ANFC/PID, and the compiled loop's whole
+control step), then the wall time and real-time factor of `momaslope run paper` (figures excluded), and how
+the NFS step grows with N_r ∈ {50, 100, 200, 400, 800} and n ∈ {2, 4, 6} (K = min(n+2, 6) outputs,
+N_i = 2(n+5) + 3K inputs), with the fitted exponent of µs against N_r·N_i·K.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import RESULTS, header, record  # noqa: E402
+
+from momaslope import SlopeModel, load_robot  # noqa: E402
+from momaslope.control.nfs import NeuralFuzzySystem  # noqa: E402
+from momaslope.model.compiled import CompiledModel, plant_rate  # noqa: E402
+from momaslope.sim.run import build_run, run_scenario  # noqa: E402
+from momaslope.sim.scenario import load_scenario  # noqa: E402
+
+
+def median_us(function, *, batches=30, batch=50) -> float:
+    function()
+    times = []
+    for _ in range(batches):
+        start = time.perf_counter()
+        for _ in range(batch):
+            function()
+        times.append((time.perf_counter() - start) / batch)
+    return float(np.median(times) * 1e6)
+
+
+def nfs_step_us(n_outputs: int, n_rules: int, n_inputs: int, rng) -> float:
+    """One ``adapt`` step with the experience-like layout: rule centres along a smooth curve in the box,
+    widths that overlap a few neighbours, χ moving along the curve (as in the paper run)."""
+    phase = np.linspace(0, 2 * np.pi, n_rules)[:, None] * rng.uniform(0.5, 2.0, n_inputs)[None, :]
+    centers = np.broadcast_to(np.sin(phase), (n_outputs, n_rules, n_inputs)).copy()
+    widths = np.full_like(centers, 3.0 * np.sqrt(n_inputs) * 2.0 / n_rules)
+    nfs = NeuralFuzzySystem(centers, widths, rng.normal(size=(n_outputs, n_rules)))
+    state = {"k": 0}
+    gamma = rng.normal(size=n_outputs) * 1e-3
+
+    def step():
+        state["k"] += 1
+        s = (state["k"] % 997) / 997 * 2 * np.pi
+        chi = np.sin(s * np.linspace(0.5, 2.0, n_inputs))
+        nfs.adapt(chi, gamma, 1e-5, 0.2, 0.1, 0.1)
+
+    return median_us(step, batches=20, batch=40)
+
+
+@njit(cache=True)
+def _plant_loop(params, work, state, tau, f_ext, out, count):
+    for _ in range(count):
+        plant_rate(params, work, state, tau, f_ext, out)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--skip-full", action="store_true", help="skip the full 12 s paper run")
+    options = parser.parse_args()
+    rng = np.random.default_rng(0)
+    rows = []
+
+    rows.append(("NFS step (adapt), K=6, N_r=200, N_i=36", nfs_step_us(6, 200, 36, rng), "µs"))
+    model = SlopeModel(load_robot("pioneer3dx-powercube4"), 30.0)
+    compiled = CompiledModel.from_model(model)
+    params, work = compiled.params, compiled.workspace()
+    state = np.concatenate([rng.uniform(-1, 1, model.n_zeta), rng.normal(size=model.n_q)])
+    tau, f_ext, out = rng.normal(size=model.n_q), np.zeros(6), np.zeros(state.size)
+    _plant_loop(params, work, state, tau, f_ext, out, 10)
+    count = 200_000
+    start = time.perf_counter()
+    _plant_loop(params, work, state, tau, f_ext, out, count)
+    rows.append(("plant derivative, compiled (in an njit loop)", (time.perf_counter() - start) / count * 1e6, "µs"))
+    zeta, qdot = state[:model.n_zeta], state[model.n_zeta:]
+    rows.append(("plant derivative, Pinocchio SlopeModel", median_us(lambda: model.forward_dynamics(zeta, qdot, tau)),
+                 "µs"))
+    for name in ("anfc", "pid"):
+        setup = build_run(load_scenario("paper", overrides=[f"controller.name={name}", "duration_s=0.01"]))
+        reference = setup.reference(0.5)
+        controller = setup.controller
+        rows.append((f"controller call, Python {name} compute",
+                     median_us(lambda: controller.compute(0.5, setup.zeta0, setup.qdot0, reference, 1e-5)), "µs"))
+
+    full = {}
+    if not options.skip_full:
+        for label, overrides in (("paper (as shipped)", []), ("paper, NFS adapted every control period",
+                                                              ["controller.anfc.update_period_s=0"]),
+                                 ("paper, PID", ["controller.name=pid"])):
+            scenario = load_scenario("paper", overrides=overrides)
+            setup = build_run(scenario)
+            result = run_scenario(scenario, setup=setup)
+            steps = round(scenario.duration_s / scenario.integration.control_period_s)
+            full[label] = {"wall_time_s": result.wall_time_s, "real_time_factor": result.real_time_factor,
+                           "status": result.status, "us_per_control_step": result.wall_time_s / steps * 1e6,
+                           "engine": result.metadata["engine"]}
+            rows.append((f"full run: {label}, wall", result.wall_time_s, "s"))
+            rows.append((f"full run: {label}, real-time factor", result.real_time_factor, ""))
+            rows.append((f"full run: {label}, per control step (all costs)", full[label]["us_per_control_step"],
+                         "µs"))
+
+    scaling = []
+    for n in (2, 4, 6):
+        outputs = min(n + 2, 6)
+        inputs = 2 * (n + 5) + 3 * outputs
+        for rules in (50, 100, 200, 400, 800):
+            scaling.append((n, outputs, rules, inputs, nfs_step_us(outputs, rules, inputs, rng)))
+    work_units = np.array([k * r * i for _, k, r, i, _ in scaling], dtype=float)
+    micros = np.array([us for *_, us in scaling])
+    exponent, _ = np.polyfit(np.log(work_units), np.log(micros), 1)
+
+    lines = [header("benchmarks/run.py"), "", f"{'quantity':62s} {'value':>12s}"]
+    lines += [f"{name:62s} {value:12.3f} {unit}" for name, value, unit in rows]
+    lines += ["", "NFS step against size (µs per adapt):", f"{'n':>3s} {'K':>3s} {'N_r':>5s} {'N_i':>5s} {'µs':>10s}"]
+    lines += [f"{n:3d} {k:3d} {r:5d} {i:5d} {us:10.2f}" for n, k, r, i, us in scaling]
+    lines += [f"fitted exponent of µs against N_r·N_i·K: {exponent:.3f} (1 = linear)"]
+    text = "\n".join(lines)
+    print(text)
+    record("run.txt", text)
+    (RESULTS / "run.json").write_text(json.dumps({"rows": rows, "full": full, "scaling": scaling,
+                                                  "exponent": exponent}, indent=2) + "\n")
+    _plot(scaling, exponent)
+
+
+def _plot(scaling, exponent) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axis = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    for n in (2, 4, 6):
+        points = [(r, us) for m, _, r, _, us in scaling if m == n]
+        axis.loglog(*zip(*points), "o-", label=f"n = {n}")
+    axis.set_xlabel("rules per output N_r")
+    axis.set_ylabel("µs per NFS step")
+    axis.set_title(f"NFS step cost (fitted exponent in N_r·N_i·K: {exponent:.2f})", fontsize=10)
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend()
+    figure.savefig(RESULTS / "nfs_scaling.png", dpi=120)
+
+
+if __name__ == "__main__":
+    main()
