@@ -196,6 +196,34 @@ def run_command(scenario: str, controller, out_dir, seed, overrides, figures: bo
         sys.exit(1)
 
 
+@cli.command("check-step")
+@click.argument("scenario")
+@click.option("--duration", type=click.FloatRange(0.0, 3600.0, min_open=True), default=0.5, show_default=True,
+              help="Simulated seconds to compare (from the start of the scenario).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field.")
+@click.option("--tolerance-mm", type=click.FloatRange(0.0, min_open=True), default=0.01, show_default=True,
+              help="Largest allowed change of the position error.")
+@click.option("--tolerance-deg", type=click.FloatRange(0.0, min_open=True), default=0.001, show_default=True,
+              help="Largest allowed change of the Euler-angle errors.")
+def check_step_command(scenario: str, duration: float, overrides, tolerance_mm: float, tolerance_deg: float) -> None:
+    """Run SCENARIO with its RK4 step and with half of it; exit 0 if the errors change less than the tolerances."""
+    from .sim.run import step_halving_check
+    from .sim.scenario import load_scenario
+    resolved = load_scenario(scenario, overrides=[*overrides, f"duration_s={duration!r}"])
+    check = step_halving_check(resolved)
+    table = Table("quantity", "change", "tolerance", "result",
+                  title=f"{resolved.name}: RK4 step {check.get('step_s', float('nan')):g} s vs half, {duration:g} s")
+    passed = check["status"] == "completed"
+    for name, value, tolerance, unit in (("position error", check["position_change_mm"], tolerance_mm, "mm"),
+                                         ("Euler-angle error", check["orientation_change_deg"], tolerance_deg, "°")):
+        ok = value <= tolerance
+        passed = passed and ok
+        table.add_row(name, f"{value:.3e} {unit}", f"<= {tolerance:g} {unit}", "pass" if ok else "FAIL")
+    _console().print(table)
+    if not passed:
+        sys.exit(1)
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     """Entry point of the console script; returns the exit status."""
     try:

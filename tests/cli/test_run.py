@@ -92,3 +92,11 @@ def test_numerical_failure_exits_1_and_keeps_the_log(tmp_path, capsys):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "diverged" and metrics["failure_time_s"] > 0
     assert (out / "timeseries.csv").exists() and (out / "notes.txt").read_text() == "mine"
+
+
+def test_check_step_passes_and_fails(capsys):
+    assert main(["check-step", "paper", "--duration", "0.01", *SETS[:-2]]) == 0
+    assert "pass" in capsys.readouterr().out
+    assert main(["check-step", "paper", "--duration", "0.01", "--set", "integration.control_period_s=1e-4"]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    assert main(["check-step", "paper", "--duration", "-1"]) == 2

@@ -247,24 +247,23 @@ def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = 
     return result
 
 
-def step_halving_check(scenario: Scenario, *, duration_s: float | None = None) -> dict:
-    """Run ``scenario`` with its RK4 step and with half of it; the largest change of the position and
-    orientation errors (mm, deg) over the common log times measures the integration error."""
-    data = scenario.to_dict()
-    if duration_s is not None:
-        data["duration_s"] = duration_s
-        data["trajectory"] = data["trajectory"]
+def step_halving_check(scenario: Scenario) -> dict:
+    """Run ``scenario`` with its RK4 step and with half of it (twice the substeps, same control period);
+    the largest change of the position and orientation errors (mm, deg) over the log times measures the
+    integration error."""
     from .scenario import scenario_from_dict
+    data = scenario.to_dict()
     coarse = scenario_from_dict(data)
     data["integration"]["substeps"] = 2 * coarse.integration.substeps
     fine = scenario_from_dict(data)
+    step = coarse.integration.control_period_s / coarse.integration.substeps
     results = [run_scenario(item) for item in (coarse, fine)]
     if any(result.status != "completed" for result in results):
-        return {"status": "diverged", "position_change_mm": math.inf, "orientation_change_deg": math.inf}
+        return {"status": "diverged", "position_change_mm": math.inf, "orientation_change_deg": math.inf,
+                "step_s": step}
     a, b = results
     position = 1e3 * np.abs(a.block("e_", ["p_x", "p_y", "p_z"]) - b.block("e_", ["p_x", "p_y", "p_z"])).max()
     orientation = np.degrees(np.abs(a.block("e_", ["euler_phi", "euler_theta", "euler_psi"])
                                     - b.block("e_", ["euler_phi", "euler_theta", "euler_psi"])).max())
     return {"status": "completed", "position_change_mm": float(position),
-            "orientation_change_deg": float(orientation), "step_s": coarse.integration.control_period_s
-            / coarse.integration.substeps}
+            "orientation_change_deg": float(orientation), "step_s": step}
