@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import datetime
 import os
-import platform
-import subprocess
 import time
 import timeit
 from pathlib import Path
@@ -32,33 +30,14 @@ from numba import njit
 
 from momaslope import SlopeModel, load_robot
 from momaslope.model.compiled import CompiledModel, forward_dynamics, pose_and_jacobian, rk4_step
+from _common import commit, machine  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+
 
 RESULTS = Path(__file__).parent / "results" / "bench_compiled.txt"
 SLOPE_DEG = 30.0
 LOOP_CALLS = 10**5
 DT = 1e-5
 TARGET_RK4_US = 10.0
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{platform.platform()}, {platform.machine()} {cpu}, Python {platform.python_version()}, "
-            f"NumPy {np.__version__}, Numba {numba.__version__}")
-
-
-def commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True, cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 @njit(cache=True)

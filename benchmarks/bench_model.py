@@ -6,36 +6,16 @@ Run: `make bench` or `.venv/bin/python benchmarks/bench_model.py`.
 from __future__ import annotations
 
 import datetime
-import platform
-import subprocess
 import timeit
 from pathlib import Path
 
 import numpy as np
 
 from momaslope import SlopeModel, load_robot
+from _common import commit, machine  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+
 
 RESULTS = Path(__file__).parent / "results" / "bench_model.txt"
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{platform.machine()} {cpu}, Python {platform.python_version()}"
-
-
-def commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True, cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def per_call_us(function, repeat: int = 7, number: int = 2000) -> float:

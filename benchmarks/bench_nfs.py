@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import datetime
 import os
-import platform
-import subprocess
 import time
 from pathlib import Path
 
@@ -29,32 +27,13 @@ import numba
 import numpy as np
 
 from momaslope.control.nfs import NeuralFuzzySystem
+from _common import commit, machine  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+
 
 RESULTS = Path(__file__).parent / "results" / "bench_nfs.txt"
 K, N_R, N_I = 6, 200, 36
 BUDGET_US = 100.0
 DT, GAMMA_W, GAMMA_CENTER, GAMMA_SIGMA = 1e-3, 0.2, 0.1, 0.1   # eq. (24) gains, 1 kHz step
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{platform.platform()}, {platform.machine()} {cpu}, Python {platform.python_version()}, "
-            f"NumPy {np.__version__}, Numba {numba.__version__}")
-
-
-def commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True, cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def per_call_us(function, n_batches: int = 200, batch: int = 50) -> tuple[float, float]:
