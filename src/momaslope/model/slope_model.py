@@ -200,7 +200,10 @@ class SlopeModel:
     def _external_generalized_force(self, zeta: np.ndarray, f_ext) -> np.ndarray | None:
         if f_ext is None:
             return None
-        return self.pose_gradient(zeta).T @ np.asarray(f_ext, dtype=float)
+        f_ext = np.asarray(f_ext, dtype=float)
+        if not f_ext.any():
+            return None  # no force: skip the pose gradient (the contribution is exactly zero)
+        return self.pose_gradient(zeta).T @ f_ext
 
     def forward_dynamics(self, zeta: np.ndarray, qdot: np.ndarray, tau: np.ndarray,
                          f_ext: np.ndarray | None = None) -> np.ndarray:

@@ -1,0 +1,43 @@
+"""Profile a short paper run with pyinstrument, through the Python loop and the compiled loop.
+
+Run: `.venv/bin/python benchmarks/profile_run.py`; writes benchmarks/results/profile_python.txt and
+profile_compiled.txt. The Python loop's profile is where the costs that the compiled loop removes show up
+(Python overhead per call, repeated kinematics, reference evaluation); the compiled loop's time is inside
+one Numba call, so its profile only shows how that time splits between the loop and the replay of the log.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from pyinstrument import Profiler
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import header, record  # noqa: E402
+
+from momaslope.sim.run import build_run, run_scenario  # noqa: E402
+from momaslope.sim.scenario import load_scenario  # noqa: E402
+
+
+def profile(engine: str, duration: str) -> str:
+    scenario = load_scenario("paper", overrides=[f"integration.engine={engine}", f"duration_s={duration}"])
+    setup = build_run(scenario)
+    run_scenario(load_scenario("paper", overrides=[f"integration.engine={engine}", "duration_s=0.001"]))  # compile
+    profiler = Profiler(interval=0.0005)
+    profiler.start()
+    run_scenario(scenario, setup=setup)
+    profiler.stop()
+    return profiler.output_text(unicode=True, color=False, show_all=False)
+
+
+def main() -> None:
+    for engine, duration in (("python", "0.02"), ("compiled", "2.0")):
+        text = header(f"benchmarks/profile_run.py: paper scenario, {engine} loop, {duration} s simulated")
+        text += "\n" + profile(engine, duration)
+        path = record(f"profile_{engine}.txt", text)
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
