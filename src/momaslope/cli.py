@@ -137,62 +137,89 @@ def run_command(scenario: str, controller, out_dir, seed, overrides, figures: bo
     Exit status 0 if the run completes, 1 if it stops on a numerical failure (the log up to there is kept),
     2 on bad input.
     """
-    from tqdm import tqdm
-
-    from .analysis.metrics import compute_metrics
-    from .analysis.outputs import METRICS, SCENARIO, TIMESERIES, OutputFolder, write_metrics, write_timeseries
-    from .sim.run import build_run, run_scenario
-    from .sim.scenario import load_scenario, scenario_to_toml
+    from .sim.scenario import load_scenario
     extra = list(overrides)
     if controller is not None:
         extra.append(f'controller.name="{controller}"')
     if seed is not None:
         extra.append(f"seed={seed}")
     resolved = load_scenario(scenario, overrides=extra)
-    setup = build_run(resolved)
+    report = _run_into(resolved, Path(out_dir) if out_dir is not None else Path("runs") / resolved.name,
+                       figures=figures, progress=progress)
+    console = _console()
+    console.print(_summary_table(report.metrics, f"{resolved.name}: {resolved.controller.name}, seed {resolved.seed}, "
+                                                 f"{resolved.slope_deg:g}° slope"))
+    console.print(f"wrote {len(report.files)} files to {report.folder}")
+    if report.result.failure is not None:
+        print(f"error: {report.result.failure} (log kept in {report.folder})", file=sys.stderr)
+        sys.exit(1)
+
+
+def _run_into(resolved, folder: Path, *, figures: bool, progress: bool):
+    """Run a resolved scenario into ``folder`` with a progress bar (stderr, only on a terminal)."""
+    from tqdm import tqdm
+
+    from .analysis.report import run_to_folder
+    bar = tqdm(total=round(resolved.duration_s, 6), unit="s sim", disable=not progress or None, leave=False,
+               desc=resolved.controller.name, bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+    last = [0.0]
+
+    def advance(t):
+        if t - last[0] >= 0.01 * resolved.duration_s or t >= resolved.duration_s:
+            bar.update(t - last[0])
+            last[0] = t
+
     try:
-        folder = OutputFolder(out_dir if out_dir is not None else Path("runs") / resolved.name)
+        return run_to_folder(resolved, folder, figures=figures, progress=advance)
     except OSError as exc:
         raise UserError(f"--out: {exc}") from None
-    try:
-        folder.file(SCENARIO).write_text(scenario_to_toml(resolved))
-        bar = tqdm(total=round(resolved.duration_s, 6), unit="s sim", disable=not progress or None,
-                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]", leave=False)
-        last = [0.0]
+    finally:
+        bar.close()
 
-        def advance(t):
-            if t - last[0] >= 0.01 * resolved.duration_s or t >= resolved.duration_s:
-                bar.update(t - last[0])
-                last[0] = t
 
-        try:
-            result = run_scenario(resolved, progress=advance, setup=setup)
-        finally:
-            bar.close()
-        force = resolved.disturbances.force
-        metrics = compute_metrics(result, torque_limits=setup.robot.torque_limits, n_joints=setup.plant.n_joints,
-                                  force_start_s=force.start_s if force.enabled else None,
-                                  recovery_tolerance_mm=resolved.metrics.recovery_tolerance_mm)
-        metrics.update(scenario=resolved.name, controller=resolved.controller.name, seed=resolved.seed,
-                       robot=resolved.robot, slope_deg=resolved.slope_deg)
-        write_timeseries(folder.file(TIMESERIES), result)
-        write_metrics(folder.file(METRICS), metrics)
-        if figures and result.time.size > 1:
-            from .analysis.plots import plot_all
-            events = [(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else []
-            plot_all(result, folder.staging, n_joints=setup.plant.n_joints,
-                     torque_limits=setup.robot.torque_limits, title=f"{resolved.name} / {resolved.controller.name}",
-                     events=events)
-        written = folder.commit()
-    except BaseException:
-        folder.discard()
-        raise
-    console = _console()
-    console.print(_summary_table(metrics, f"{resolved.name}: {resolved.controller.name}, seed {resolved.seed}, "
-                                          f"{resolved.slope_deg:g}° slope"))
-    console.print(f"wrote {len(written)} files to {folder.path}")
-    if result.failure is not None:
-        print(f"error: {result.failure} (log kept in {folder.path})", file=sys.stderr)
+@cli.command("compare")
+@click.argument("scenario")
+@click.option("--controllers", default="anfc,pid,computed-torque,sliding-mode", show_default=True,
+              help="Comma-separated controllers to run on the same scenario, noise draw and force.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Output folder (default runs/<scenario>-compare); one subfolder per controller.")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=None, help="Seed of every random draw.")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field.")
+@click.option("--figures/--no-figures", default=False, show_default=True, help="Write each run's PNG figures.")
+@click.option("--progress/--no-progress", default=True, show_default=True, help="Show a progress bar.")
+def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, figures: bool, progress: bool) -> None:
+    """Run SCENARIO with several controllers and print one table; writes comparison.json and each run."""
+    from .analysis.outputs import write_metrics
+    from .sim.scenario import CONTROLLER_NAMES, load_scenario
+    names = [name.strip() for name in controllers.split(",") if name.strip()]
+    unknown = [name for name in names if name not in CONTROLLER_NAMES]
+    if not names or unknown:
+        raise UserError(f"--controllers: unknown controller(s) {', '.join(unknown) or '(none given)'}; "
+                        f"allowed: {', '.join(CONTROLLER_NAMES)}")
+    extra = list(overrides) + ([f"seed={seed}"] if seed is not None else [])
+    scenarios = {name: load_scenario(scenario, overrides=extra + [f'controller.name="{name}"']) for name in names}
+    base = Path(out_dir) if out_dir is not None else Path("runs") / f"{scenarios[names[0]].name}-compare"
+    reports = {name: _run_into(resolved, base / name, figures=figures, progress=progress)
+               for name, resolved in scenarios.items()}
+    table = Table("controller", "RMS pos (mm)", "max pos (mm)", "RMS orient (°)", "at end (mm)",
+                  "peak after step (mm)", "RMS τ (N·m)", "peak τ (N·m)", "status",
+                  title=f"{scenarios[names[0]].name}: same noise draw and force for every controller")
+    for name, report in reports.items():
+        metrics = report.metrics
+
+        def cell(key, digits=3):
+            value = metrics.get(key)
+            return "—" if value is None else f"{value:.{digits}f}"
+
+        table.add_row(name, cell("rms_position_error_mm"), cell("max_position_error_mm"),
+                      cell("rms_orientation_error_deg"), cell("position_error_at_end_mm"),
+                      cell("peak_position_error_after_force_mm"), cell("rms_torque_nm"), cell("peak_torque_nm"),
+                      metrics["status"])
+    _console().print(table)
+    write_metrics(base / "comparison.json", {name: report.metrics for name, report in reports.items()})
+    failed = [name for name, report in reports.items() if report.result.failure is not None]
+    if failed:
+        print(f"error: {', '.join(failed)} stopped on a numerical failure (logs kept in {base})", file=sys.stderr)
         sys.exit(1)
 
 

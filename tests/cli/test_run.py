@@ -100,3 +100,23 @@ def test_check_step_passes_and_fails(capsys):
     assert main(["check-step", "paper", "--duration", "0.01", "--set", "integration.control_period_s=1e-4"]) == 1
     assert "FAIL" in capsys.readouterr().out
     assert main(["check-step", "paper", "--duration", "-1"]) == 2
+
+
+def test_compare_runs_every_controller_on_the_same_draw(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "paper", "--controllers", "anfc,pid", "--out", str(out), "--no-progress", *SETS]) == 0
+    printed = capsys.readouterr().out
+    assert "anfc" in printed and "pid" in printed and "RMS pos" in printed
+    comparison = json.loads((out / "comparison.json").read_text())
+    assert set(comparison) == {"anfc", "pid"}
+    noise = [np.loadtxt(out / name / "timeseries.csv", delimiter=",", skiprows=1) for name in ("anfc", "pid")]
+    header = (out / "anfc" / "timeseries.csv").read_text().splitlines()[0].split(",")
+    column = header.index("tau_dist_1")
+    np.testing.assert_array_equal(noise[0][:, column], noise[1][:, column])
+    assert comparison["anfc"]["rms_position_error_mm"] < comparison["pid"]["rms_position_error_mm"]
+
+
+def test_compare_rejects_unknown_controller(capsys):
+    assert main(["compare", "paper", "--controllers", "anfc,magic"]) == 2
+    assert capsys.readouterr().err.strip() == ("error: --controllers: unknown controller(s) magic; allowed: anfc, "
+                                               "pid, computed-torque, sliding-mode")
