@@ -22,7 +22,8 @@ class UserError(Exception):
 
 
 def _console() -> Console:
-    return Console(highlight=False, soft_wrap=True)
+    # Off a terminal (files, pipes, CI) rich would assume 80 columns and squeeze the tables.
+    return Console(highlight=False, soft_wrap=True, width=None if sys.stdout.isatty() else 140)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
