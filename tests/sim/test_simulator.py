@@ -68,3 +68,37 @@ def test_every_controller_builds_from_the_scenario(controller):
     setup = build_run(load_scenario("paper", overrides=REDUCED + [f"controller.name={controller}"]))
     assert setup.controller.get_state().ndim == 1
     np.testing.assert_allclose(setup.plant.pose(setup.zeta0), setup.trajectory.reference(0.0).pose, atol=1e-12)
+
+
+@pytest.mark.parametrize("controller", ["anfc", "pid"])
+def test_a_two_joint_arm_from_files_runs_with_task_indices(tmp_path, controller):
+    """A user's 2-DOF robot file and a scenario next to it: n + 2 = 4 controlled rows keep J square."""
+    from importlib import resources
+    text = (resources.files("momaslope.robot.data") / "pioneer3dx-powercube4.toml").read_text()
+    (tmp_path / "two.toml").write_text(text[:text.index("[[arm.links]]               # 3")])
+    (tmp_path / "scenario.toml").write_text(
+        'base = "paper"\nname = "two-joint"\nrobot = "two.toml"\nduration_s = 0.02\n'
+        '[trajectory]\ninitial_joints_deg = [0.0, 30.0]\njoint_amplitude_deg = [10.0, 10.0]\n'
+        'joint_frequency_hz = [0.2, 0.2]\njoint_phase_deg = [0.0, 90.0]\n'
+        '[controller]\ntask_indices = [0, 1, 2, 3]\nk_epsilon = 0.0\nboundary_layer = 0.0\n'
+        '[controller.anfc]\nn_rules = 20\n[integration]\nlog_period_s = 0.001\n')
+    scenario = load_scenario(tmp_path / "scenario.toml", overrides=[f"controller.name={controller}"])
+    assert scenario.robot == str(tmp_path / "two.toml")
+    result = run_scenario(scenario)
+    assert result.status == "completed" and result.metadata["engine"] == "compiled"
+    assert "q2" in result.columns and "q3" not in result.columns
+    assert np.abs(result.block("e_", ["p_x", "p_y", "p_z"])).max() < 0.01
+
+
+def test_missing_task_indices_for_a_two_joint_arm_is_named(tmp_path):
+    from momaslope import ScenarioError
+    from momaslope.sim.run import build_run
+    from importlib import resources
+    text = (resources.files("momaslope.robot.data") / "pioneer3dx-powercube4.toml").read_text()
+    (tmp_path / "two.toml").write_text(text[:text.index("[[arm.links]]               # 3")])
+    scenario = load_scenario("paper", overrides=[f"robot='{tmp_path / 'two.toml'}'", "trajectory.initial_joints_deg=[0,30]",
+                                                 "trajectory.joint_amplitude_deg=[1,1]",
+                                                 "trajectory.joint_frequency_hz=[0.1,0.1]",
+                                                 "trajectory.joint_phase_deg=[0,0]"])
+    with pytest.raises(ScenarioError, match="controller.task_indices' is required"):
+        build_run(scenario)

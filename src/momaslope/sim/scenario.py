@@ -376,7 +376,8 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
     """Load a builtin scenario by name or a scenario TOML file by path, apply overrides, validate.
 
     A file may start from another scenario with ``base = "paper"`` (a builtin name, or a path relative
-    to the file): its tables are deep-merged over the base's, key by key.
+    to the file): its tables are deep-merged over the base's, key by key. A relative ``robot = "x.toml"``
+    is a path relative to the scenario file.
 
     Raises
     ------
@@ -386,6 +387,11 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
     data, source = _read_document(name_or_path)
     if overrides:
         data = apply_overrides(data, overrides)
+    robot = data.get("robot")
+    if isinstance(robot, str) and robot.endswith(".toml") and not source.startswith("builtin:"):
+        path = Path(robot)
+        if not path.is_absolute():  # a robot file next to the scenario file
+            data["robot"] = str((Path(source).parent / path).resolve())
     return scenario_from_dict(data, source=source)
 
 
