@@ -6,7 +6,7 @@ Measures µs per NFS step (value + gradients + adaptation, eq. 10/16/19), per pl
 reduced, compiled and Pinocchio), per controller call (Python ANFC/PID, and the compiled loop's whole
 control step), then the wall time and real-time factor of `momaslope run paper` (figures excluded), and how
 the NFS step grows with N_r ∈ {50, 100, 200, 400, 800} and n ∈ {2, 4, 6} (K = min(n+2, 6) outputs,
-N_i = 2(n+5) + 3K inputs), with the fitted exponent of µs against N_r·N_i·K.
+N_i = 2(n+5) + 3K inputs; the dense worst case), with the fitted exponent of µs against N_r·N_i·K.
 """
 
 from __future__ import annotations
@@ -41,20 +41,29 @@ def median_us(function, *, batches=30, batch=50) -> float:
     return float(np.median(times) * 1e6)
 
 
-def nfs_step_us(n_outputs: int, n_rules: int, n_inputs: int, rng) -> float:
-    """One ``adapt`` step with the experience-like layout: rule centres along a smooth curve in the box,
-    widths that overlap a few neighbours, χ moving along the curve (as in the paper run)."""
-    phase = np.linspace(0, 2 * np.pi, n_rules)[:, None] * rng.uniform(0.5, 2.0, n_inputs)[None, :]
-    centers = np.broadcast_to(np.sin(phase), (n_outputs, n_rules, n_inputs)).copy()
-    widths = np.full_like(centers, 3.0 * np.sqrt(n_inputs) * 2.0 / n_rules)
+def nfs_step_us(n_outputs: int, n_rules: int, n_inputs: int, rng, *, layout: str = "dense") -> float:
+    """µs per ``adapt`` step (value + gradients + Euler update of eq. 19).
+
+    ``dense``: random centres in [-1, 1] and wide widths, so every rule fires and every parameter is
+    updated — the worst case, whose cost is the K·N_r·N_i work of the kernel. ``trajectory``: the layout of
+    the paper scenario's "experience" initialisation (centres along a smooth curve, widths overlapping a
+    few neighbours, χ moving along the curve), where the rules far from χ are flushed and skipped.
+    """
+    if layout == "dense":
+        centers = rng.uniform(-1, 1, (n_outputs, n_rules, n_inputs))
+        widths = np.full_like(centers, 4.0)
+    else:
+        phase = np.linspace(0, 2 * np.pi, n_rules)[:, None] * np.linspace(0.5, 2.0, n_inputs)[None, :]
+        centers = np.broadcast_to(np.sin(phase), (n_outputs, n_rules, n_inputs)).copy()
+        widths = np.full_like(centers, 3.0 * np.sqrt(n_inputs) * 2.0 / n_rules)
     nfs = NeuralFuzzySystem(centers, widths, rng.normal(size=(n_outputs, n_rules)))
-    state = {"k": 0}
     gamma = rng.normal(size=n_outputs) * 1e-3
+    frequencies = np.linspace(0.5, 2.0, n_inputs)
+    state = {"k": 0}
 
     def step():
         state["k"] += 1
-        s = (state["k"] % 997) / 997 * 2 * np.pi
-        chi = np.sin(s * np.linspace(0.5, 2.0, n_inputs))
+        chi = np.sin((state["k"] % 997) / 997 * 2 * np.pi * frequencies)
         nfs.adapt(chi, gamma, 1e-5, 0.2, 0.1, 0.1)
 
     return median_us(step, batches=20, batch=40)
@@ -74,7 +83,9 @@ def main() -> None:
     rng = np.random.default_rng(0)
     rows = []
 
-    rows.append(("NFS step (adapt), K=6, N_r=200, N_i=36", nfs_step_us(6, 200, 36, rng), "µs"))
+    rows.append(("NFS step (adapt), K=6, N_r=200, N_i=36, dense (worst case)", nfs_step_us(6, 200, 36, rng), "µs"))
+    rows.append(("NFS step (adapt), K=6, N_r=200, N_i=36, trajectory layout",
+                 nfs_step_us(6, 200, 36, rng, layout="trajectory"), "µs"))
     model = SlopeModel(load_robot("pioneer3dx-powercube4"), 30.0)
     compiled = CompiledModel.from_model(model)
     params, work = compiled.params, compiled.workspace()

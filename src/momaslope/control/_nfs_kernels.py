@@ -20,8 +20,11 @@ update; no ``fastmath``, so sums are evaluated in the order written.
 import numpy as np
 from numba import njit
 
-#: Below this argument float64 exp() returns exactly 0.0 (it underflows at -745.13).
-_EXP_UNDERFLOW = -750.0
+#: Relative log firing strengths below this are flushed to 0: exp(-700) ≈ 1e-304, just above the subnormal
+#: range (< 2.2e-308), where every multiplication costs ~100× more on x86 (measured: a rule layout with many
+#: near-underflow rules tripled the step). A flushed rule's value share and gradients are < 1e-290 and are
+#: dropped; exp() itself underflows to exactly 0.0 only below -745.13.
+_EXP_UNDERFLOW = -700.0
 
 __all__ = [
     "nfs_value",
@@ -54,7 +57,7 @@ def _forward(chi, centers, inv_widths, weights, phi, g):
         total = 0.0
         for j in range(n_r):
             d = phi[k, j] - s_max
-            # exp(d) == 0.0 exactly for d < -745.2; skip libm's slow underflow path
+            # flush near-underflow rules to exactly 0 (no subnormal arithmetic downstream)
             e = np.exp(d) if d > _EXP_UNDERFLOW else 0.0
             phi[k, j] = e
             total += e
