@@ -34,7 +34,10 @@ def assert_same_columns(python, compiled, rtol=1e-9):
     ["controller.name=anfc", "controller.anfc.initialization=evenly-spaced",
      "controller.anfc.inputs=['qdot','x_gamma_dot','x_gamma_ddot','x','x_dot']"],
     ["controller.name=pid", "disturbances.noise.enabled=false", "disturbances.force.enabled=false"],
-], ids=["anfc", "pid", "anfc-measured-force-keps", "anfc-eq14-other-inputs", "pid-undisturbed"])
+    ["controller.name=sliding-mode"],
+    ["controller.name=sliding-mode", "controller.measured_force=true", "controller.kp=[90,90,90,80,80,80]"],
+], ids=["anfc", "pid", "anfc-measured-force-keps", "anfc-eq14-other-inputs", "pid-undisturbed", "sliding-mode",
+        "sliding-mode-measured-force"])
 def test_compiled_loop_reproduces_the_python_loop(overrides):
     python, compiled = both(*overrides)
     assert python.status == compiled.status == "completed"
@@ -55,7 +58,7 @@ def test_same_failure_time_and_cause():
 
 
 def test_compiled_engine_refuses_what_it_cannot_run():
-    scenario = load_scenario("paper", overrides=REDUCED + ["controller.name=sliding-mode",
+    scenario = load_scenario("paper", overrides=REDUCED + ["controller.name=computed-torque",
                                                            "integration.engine=compiled"])
     with pytest.raises(ScenarioError, match="integration.engine"):
         run_scenario(scenario)

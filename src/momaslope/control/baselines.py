@@ -241,3 +241,8 @@ class SlidingMode(_TaskSpaceController):
         """Same as :meth:`evaluate` (no state to advance); ``dt`` must be > 0."""
         _check_dt(dt)
         return self.evaluate(t, zeta, qdot, reference, f_ext)
+
+    def signals_at(self, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, *, integral=None,
+                   compensation=None, f_ext: np.ndarray | None = None) -> ControlOutput:
+        """The output at (ζ, q̇) (stateless: the same as :meth:`evaluate`), for rebuilding a compiled run."""
+        return self.evaluate(0.0, zeta, qdot, reference, f_ext)

@@ -1,4 +1,4 @@
-"""The sampled closed loop compiled with Numba, for the ANFC and the task-space PID.
+"""The sampled closed loop compiled with Numba, for the ANFC, the task-space PID and the sliding mode.
 
 The same loop as :func:`momaslope.sim.simulator.simulate` in ``sampled`` mode — a zero-order-hold controller
 at period T_c, ``substeps`` RK4 steps of the plant per period, disturbances held over each RK4 step at their
@@ -20,7 +20,7 @@ from numba import njit
 from ..control._nfs_kernels import nfs_adapt, nfs_value
 from ..control.anfc import ANFC
 from ..control.base import ControlOutput, Reference
-from ..control.baselines import TaskSpacePID
+from ..control.baselines import SlidingMode, TaskSpacePID
 from ..errors import SimulationDiverged
 from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, CompiledModel, pose_and_jacobian, rk4_step
 from .disturbances import BandLimitedWhiteNoise, Disturbances
@@ -38,7 +38,7 @@ _OK, _NONFINITE_TAU, _FAILED_LOGGED, _FAILED_QUICK = 0, 1, 2, 3
 
 def supports(controller, reference, disturbances: Disturbances, settings: SimulationSettings) -> bool:
     """Whether the compiled loop can run this combination (else the Python loop is used)."""
-    return (settings.mode == "sampled" and type(controller) in (ANFC, TaskSpacePID)
+    return (settings.mode == "sampled" and type(controller) in (ANFC, TaskSpacePID, SlidingMode)
             and isinstance(getattr(reference, "__self__", None), SampledReference)
             and (disturbances.torque_noise is None or isinstance(disturbances.torque_noise, BandLimitedWhiteNoise)))
 
@@ -300,11 +300,13 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
     rows = np.ascontiguousarray(controller.task_indices, dtype=np.int64)
     m = rows.size
     is_anfc = isinstance(controller, ANFC)
+    is_sliding = isinstance(controller, SlidingMode)
     gains = np.zeros((5, m))
-    gains[0], gains[1], gains[2] = controller.k_p, controller.k_i, controller.lam
-    gains[3], gains[4] = controller.k_eps, controller.boundary_layer
-    if controller.measured_force and not controller_measures_force:
-        raise ValueError("the controller expects a measured force but the simulation does not pass it")
+    gains[0], gains[2], gains[4] = controller.k_p, controller.lam, controller.boundary_layer
+    if is_sliding:  # τ = Jᵀ{−K_s sat(γ/Φ) − K_P γ}: the PID law with K_ε = K_s, K_I = 0 and no ∫γ state
+        gains[3] = controller.k_s
+    else:
+        gains[1], gains[3] = controller.k_i, controller.k_eps
     flags = np.array([1 if (controller.measured_force and controller_measures_force) else 0,
                       1 if is_anfc else 0], dtype=np.int64)
     if is_anfc:
@@ -324,7 +326,7 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
         g = np.zeros(m)
         nfs_scalars = np.zeros(4)
         chi = np.zeros(1)
-    integral = np.array(controller.get_state()[:m] if is_anfc else controller.get_state(), dtype=float)
+    integral = np.zeros(m) if is_sliding else np.array(controller.get_state()[:m], dtype=float)
     noise_source = disturbances.torque_noise
     noise = np.zeros((0, n_q)) if noise_source is None else np.ascontiguousarray(noise_source.samples)
     noise_step = 1.0 if noise_source is None else noise_source.sample_time_s
@@ -348,7 +350,7 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
         controller._integral[:] = integral
         controller._calls = first_call + (fail_step if code else steps)
         controller._held_g_hat = g.copy()
-    else:
+    elif not is_sliding:
         controller.set_state(integral)
     log = _Log()
     names = column_names(plant.n_joints)

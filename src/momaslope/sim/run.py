@@ -236,7 +236,8 @@ def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = 
                                                    setup.settings)
     if engine == "compiled" and not compiled:
         raise ScenarioError("field 'integration.engine' = \"compiled\" needs integration.mode = \"sampled\", "
-                            "controller.name = \"anfc\" or \"pid\" and integration.reference_step_s > 0")
+                            "controller.name = \"anfc\", \"pid\" or \"sliding-mode\" and "
+                            "integration.reference_step_s > 0")
     runner = simulate_compiled if compiled else simulate
     result = runner(setup.plant, setup.controller, setup.reference, setup.disturbances,
                     setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
