@@ -15,11 +15,11 @@ RK4 in continuous mode needs a step h < 2.8/1.25·10⁵ ≈ 2.2·10⁻⁵ s. Bot
 
 from __future__ import annotations
 
-import math
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 
+from ._checks import real_number as _real
 from .base import ControlOutput, Reference
 from .errors import TaskErrors, error_system
 from .nfs import NeuralFuzzySystem
@@ -39,15 +39,6 @@ INPUT_BLOCKS = ("zeta", "zeta_dot", "qdot", "x", "x_dot", "x_d", "x_d_dot", "x_d
 
 
 # ------------------------------------------------------------------------------------------ validation
-def _real(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
-
-
 def _nonnegative(value, name: str) -> float:
     value = _real(value, name)
     if value < 0.0:

@@ -1,12 +1,12 @@
 """Batched MISO neural-fuzzy systems: Eqs. (10), (14), (16) and (19) of Liu & Li."""
 
-import math
 from dataclasses import dataclass
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 
 from . import _nfs_kernels as _kernels
+from ._checks import real_number
 
 __all__ = ["NeuralFuzzySystem", "NFSSnapshot", "DEFAULT_SIGMA_FLOOR"]
 
@@ -471,24 +471,15 @@ def _finite_array(value, name):
     return value
 
 
-def _scalar(value, name):
-    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
-
-
 def _positive_scalar(value, name):
-    value = _scalar(value, name)
+    value = real_number(value, name)
     if value <= 0.0:
         raise ValueError(f"{name} must be > 0, got {value!r}")
     return value
 
 
 def _gain(value, name):
-    value = _scalar(value, name)
+    value = real_number(value, name)
     if value < 0.0:
         raise ValueError(f"{name} must be >= 0, got {value!r}")
     return value

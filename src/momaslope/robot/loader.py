@@ -17,6 +17,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from .._validation import first_error
 from ..errors import RobotFileError
 from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
 
@@ -99,28 +100,6 @@ class _RobotSchema(_Strict):
     arm: _ArmSchema
 
 
-def _field_path(location: tuple) -> str:
-    path = ""
-    for part in location:
-        if isinstance(part, int):
-            path += f"[{part}]"
-        else:
-            path += ("." if path else "") + str(part)
-    return path or "(top level)"
-
-
-def _describe(error: dict) -> str:
-    kind = error["type"]
-    if kind == "missing":
-        return "is required but missing"
-    if kind == "extra_forbidden":
-        return "is not a known key (check the spelling)"
-    message = error["msg"]
-    if message.startswith("Value error, "):
-        message = message[len("Value error, "):]
-    return f"{message}, got {error.get('input')!r}" if "input" in error and kind != "model_type" else message
-
-
 def _body(schema: _BodySchema | _LinkSchema) -> RigidBody:
     return RigidBody(mass=float(schema.mass_kg), com=np.array(schema.com_m, dtype=float),
                      inertia=np.array(schema.inertia_kgm2, dtype=float))
@@ -137,9 +116,7 @@ def robot_from_dict(data: dict, *, source: str = "<dict>") -> RobotDescription:
     try:
         schema = _RobotSchema.model_validate(data)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        raise RobotFileError(f"robot file {source}: field '{_field_path(first['loc'])}' "
-                             f"{_describe(first)}") from None
+        raise RobotFileError(f"robot file {source}: {first_error(exc)}") from None
     platform = schema.platform
     links = tuple(
         DHLink(d=link.d_m, a=link.a_m, alpha=math.radians(link.alpha_deg),

@@ -17,6 +17,7 @@ from typing import Annotated, Literal, Union
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .._validation import first_error
 from ..errors import ScenarioError
 from .trajectory import TrajectoryParameters
 
@@ -233,31 +234,6 @@ def _drop_none(value):
     return value
 
 
-def _field_path(location: tuple) -> str:
-    parts = []
-    for part in location:
-        if isinstance(part, int):
-            parts[-1:] = [f"{parts[-1]}[{part}]"] if parts else [f"[{part}]"]
-        elif part in ("float", "int", "list[float]", "list[int]", "bool", "str", "none") or "[" in str(part) \
-                or str(part).startswith(("constrained-", "function-")) or "Annotated" in str(part):
-            continue  # union branch names that pydantic adds to the location
-        else:
-            parts.append(str(part))
-    return ".".join(parts) or "(top level)"
-
-
-def _message(error: dict) -> str:
-    kind = error["type"]
-    if kind == "missing":
-        return "is required but missing"
-    if kind == "extra_forbidden":
-        return "is not a known key (check the spelling)"
-    message = error["msg"].removeprefix("Value error, ")
-    if "input" in error and not isinstance(error["input"], dict):
-        return f"{message}, got {error['input']!r}"
-    return message
-
-
 def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
     """Validate a scenario document.
 
@@ -269,10 +245,8 @@ def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
-        # In a union (scalar-or-list) report the scalar branch's complaint, which says the range.
-        first = errors[0]
-        raise ScenarioError(f"scenario {source}: field '{_field_path(first['loc'])}' {_message(first)}") from None
+        # In a union (scalar-or-list) the first error is the scalar branch's, which says the range.
+        raise ScenarioError(f"scenario {source}: {first_error(exc)}") from None
     trajectory = scenario.trajectory
     n_joints = len(trajectory.initial_joints_deg)
     for name in ("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg"):
