@@ -24,7 +24,6 @@ import time
 import timeit
 from pathlib import Path
 
-import numba
 import numpy as np
 from numba import njit
 

@@ -23,7 +23,6 @@ import os
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
 from momaslope.control.nfs import NeuralFuzzySystem
@@ -100,7 +99,7 @@ def main() -> None:
         f"date     {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
         f"commit   {commit()}",
         f"machine  {machine()}",
-        f"run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
+        "run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
         f"         load average at start {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs",
         "",
         *lines,

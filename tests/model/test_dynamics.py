@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from momaslope import ModelError, SlopeModel
-from momaslope.model.kinematics import dh_transform, forward_kinematics
+from momaslope.model.kinematics import dh_transform
 from momaslope.model.pinocchio_model import GRAVITY
 
 from ..helpers import random_configuration, robot_with_arm

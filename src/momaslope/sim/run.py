@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.anfc import ANFC
-from ..control.base import Controller, Reference
+from ..control.base import Controller
 from ..control.baselines import ComputedTorque, SlidingMode, TaskSpacePID, scaled_robot
 from ..control.nfs import NeuralFuzzySystem
 from ..errors import ScenarioError

@@ -372,6 +372,6 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
 def scenario_to_toml(scenario: Scenario) -> str:
     """The fully resolved scenario as TOML text (enough to rerun it bit for bit)."""
     header = ("# Resolved scenario written by momaslope: every value used by the run, defaults included.\n"
-              f"# Rerun with: momaslope run scenario.toml\n")
+              "# Rerun with: momaslope run scenario.toml\n")
     return header + tomli_w.dumps(scenario.to_dict())
 
