@@ -72,3 +72,17 @@ def test_multirate_nfs_update_matches_between_engines():
     # 10 µs-sampled control uses it; a multirate run differs from the every-period run.
     every = run_scenario(load_scenario("paper", overrides=REDUCED + ["controller.name=anfc"]))
     assert not np.array_equal(every.columns["ctrl_g_hat_0"], g_hat)
+
+
+def test_controller_state_after_a_compiled_run_equals_the_python_one():
+    from momaslope.sim.run import build_run
+    states = {}
+    for engine in ("python", "compiled"):
+        scenario = load_scenario("paper", overrides=REDUCED + ["controller.anfc.update_period_s=0.00003",
+                                                               f"integration.engine={engine}"])
+        setup = build_run(scenario)
+        run_scenario(scenario, setup=setup)
+        states[engine] = (setup.controller.get_state(), setup.controller.sampling_state)
+    np.testing.assert_allclose(states["compiled"][0], states["python"][0], rtol=1e-9, atol=1e-12)
+    assert states["compiled"][1][0] == states["python"][1][0] == 2000
+    np.testing.assert_allclose(states["compiled"][1][1], states["python"][1][1], rtol=1e-9)

@@ -412,6 +412,20 @@ class ANFC(_TaskSpaceController):
         self._integral += dt * errors.gamma
         return self._output(x, x_dot, jac_full, errors, chi, g_hat, integral, f_ext, self._no_rate)
 
+    @property
+    def sampling_state(self) -> tuple[int, np.ndarray | None]:
+        """(calls of :meth:`compute` so far, the ĝ held since the last NFS update or None): the multirate
+        bookkeeping of ``update_every``, which is not part of the flat state."""
+        held = getattr(self, "_held_g_hat", None)
+        return self._calls, None if held is None else held.copy()
+
+    def resume_sampled(self, *, integral: np.ndarray, calls: int, held_g_hat: np.ndarray) -> None:
+        """Take over the state a compiled sampled loop reached: ∫γ, the call count and the held ĝ (the NFS
+        parameters were updated in place through :meth:`NeuralFuzzySystem.kernel_arrays`)."""
+        self._integral[:] = self._state_check(integral, self.n_task)
+        self._calls = int(calls)
+        self._held_g_hat = np.array(held_g_hat, dtype=float)
+
     def signals_at(self, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, *, integral: np.ndarray,
                    compensation: np.ndarray, f_ext: np.ndarray | None = None) -> ControlOutput:
         """The output of eq. (17) at (ζ, q̇) with ∫γ and ĝ given explicitly instead of taken from the state.

@@ -191,7 +191,8 @@ def _control(params, work, state, t, period, coefficients, ref_step, gains, rows
 @njit(cache=True)
 def _loop(params, work, state, steps, period, substeps, log_every, coefficients, ref_step, noise, noise_step,
           force, force_window, gains, rows, flags, blocks, nfs_scalars, centers, widths, inv_widths, weights,
-          phi, g, integral, limits, log_state, log_values, scratch6, jacobian, chi, update_every, first_call):
+          phi, g, integral, limits, log_state, log_values, scratch6, jacobian, chi, update_every, first_call,
+          held):
     """Run the loop; log rows hold [t, state | τ, τ_dist, F, x_d, ẋ_d, ẍ_d, ∫γ (before), ĝ]. Returns
     (rows logged, failure code, failure step)."""
     n_q = jacobian.shape[1]
@@ -214,6 +215,7 @@ def _loop(params, work, state, steps, period, substeps, log_every, coefficients,
             integral_before[r] = integral[r]
         if final:
             nfs_mode = 2
+            held[:] = g  # the ĝ held for the next control period; the final sample evaluates afresh
         elif (first_call + k) % update_every == 0:
             nfs_mode = 1
         else:
@@ -315,9 +317,10 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
         nfs_scalars = np.array([controller.gamma_w, controller.gamma_center, controller.gamma_sigma,
                                 controller.nfs.sigma_floor])
         chi = np.zeros(centers.shape[2])
-        update_every, first_call = controller.update_every, controller._calls
+        update_every = controller.update_every
+        first_call, held = controller.sampling_state
         if first_call % update_every != 0:
-            g[:] = controller._held_g_hat
+            g[:] = held
     else:
         update_every, first_call = 1, 0
         blocks = np.zeros(0, dtype=np.int64)
@@ -339,17 +342,17 @@ def simulate_compiled(plant, controller, reference, disturbances: Disturbances, 
     log_state = np.zeros((n_log, 1 + n_zeta + n_q))
     log_values = np.zeros((n_log, 2 * n_q + 6 + 18 + 2 * m))
     state = np.concatenate([np.asarray(zeta0, dtype=float), np.asarray(qdot0, dtype=float)])
+    held = np.zeros(g.shape[0])
     start = _time.perf_counter()
     logged, code, fail_step = _loop(
         params, work, state, steps, period, settings.substeps, log_every, sampled.coefficients, sampled.step_s,
         noise, noise_step, force, force_window, gains, rows, flags, blocks, nfs_scalars, centers, widths,
         inv_widths, weights, phi, g, integral, limits, log_state, log_values, np.zeros((3, 6)),
-        np.zeros((6, n_q)), chi, update_every, first_call)
+        np.zeros((6, n_q)), chi, update_every, first_call, held)
     # write ∫γ back into the controller (the NFS arrays were updated in place)
     if is_anfc:
-        controller._integral[:] = integral
-        controller._calls = first_call + (fail_step if code else steps)
-        controller._held_g_hat = g.copy()
+        controller.resume_sampled(integral=integral, calls=first_call + (fail_step if code else steps),
+                                  held_g_hat=held if code == _OK else g.copy())
     elif not is_sliding:
         controller.set_state(integral)
     log = _Log()
