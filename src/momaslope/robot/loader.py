@@ -9,7 +9,6 @@ Every failure is a :class:`~momaslope.errors.RobotFileError` naming the file, th
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Annotated
@@ -17,7 +16,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from .._validation import first_error
+from .._validation import first_error, read_toml_document
 from ..errors import RobotFileError
 from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
 
@@ -159,26 +158,6 @@ def load_robot(name_or_path: str | Path) -> RobotDescription:
     RobotFileError
         Unknown name, unreadable file, malformed TOML or any invalid field.
     """
-    text_name = str(name_or_path)
-    if text_name in builtin_robots():
-        resource = resources.files(_DATA) / f"{text_name}.toml"
-        return _parse(resource.read_text(encoding="utf-8"), source=f"builtin:{text_name}")
-    path = Path(name_or_path)
-    if not path.suffix == ".toml" and not path.exists():
-        raise RobotFileError(f"unknown robot '{text_name}': give a builtin name "
-                             f"({', '.join(builtin_robots())}) or a path to a .toml file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(f"robot file {path}: cannot be read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise RobotFileError(f"robot file {path}: is not UTF-8 text") from None
-    return _parse(text, source=str(path))
-
-
-def _parse(text: str, *, source: str) -> RobotDescription:
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"robot file {source}: is not valid TOML ({exc})") from None
+    data, source, _ = read_toml_document(name_or_path, builtins=builtin_robots(), package=_DATA, noun="robot",
+                                         label="robot file", error=RobotFileError)
     return robot_from_dict(data, source=source)

@@ -17,7 +17,7 @@ from typing import Annotated, Literal, Union
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .._validation import first_error
+from .._validation import first_error, read_toml_document
 from ..errors import ScenarioError
 from .trajectory import TrajectoryParameters
 
@@ -301,30 +301,9 @@ def apply_overrides(data: dict, overrides: list[str], *, source: str = "--set") 
 def _read_document(name_or_path: str | Path, *, relative_to: Path | None = None,
                    chain: tuple = ()) -> tuple[dict, str]:
     """Parse a scenario document, resolving ``base = "<scenario>"`` by deep-merging it over its base."""
-    text_name = str(name_or_path)
-    if text_name in builtin_scenarios():
-        source = f"builtin:{text_name}"
-        text = (resources.files(_DATA) / f"{text_name}.toml").read_text(encoding="utf-8")
-        folder = None
-    else:
-        path = Path(name_or_path)
-        if relative_to is not None and not path.is_absolute():
-            path = relative_to / path
-        if path.suffix != ".toml" and not path.exists():
-            raise ScenarioError(f"unknown scenario '{text_name}': give a builtin name "
-                                f"({', '.join(builtin_scenarios())}) or a path to a .toml file")
-        source = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ScenarioError(f"scenario {path}: cannot be read ({exc.strerror or exc})") from None
-        except UnicodeDecodeError:
-            raise ScenarioError(f"scenario {path}: is not UTF-8 text") from None
-        folder = path.parent
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario {source}: is not valid TOML ({exc})") from None
+    data, source, folder = read_toml_document(name_or_path, builtins=builtin_scenarios(), package=_DATA,
+                                              noun="scenario", label="scenario", error=ScenarioError,
+                                              relative_to=relative_to)
     base = data.pop("base", None)
     if base is None:
         return data, source
