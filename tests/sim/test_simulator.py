@@ -102,3 +102,16 @@ def test_missing_task_indices_for_a_two_joint_arm_is_named(tmp_path):
                                                  "trajectory.joint_phase_deg=[0,0]"])
     with pytest.raises(ScenarioError, match="controller.task_indices' is required"):
         build_run(scenario)
+
+
+def test_an_unknown_payload_hurts_and_a_known_one_much_less():
+    def rms(*extra):
+        result = run_scenario(load_scenario("paper", overrides=["duration_s=0.3", "disturbances.force.enabled=false",
+                                                                "integration.log_period_s=0.001", *extra]))
+        assert result.status == "completed"
+        return np.sqrt(np.mean(np.sum(result.block("e_", ["p_x", "p_y", "p_z"]) ** 2, axis=1)))
+
+    bare, unknown = rms(), rms("payload.mass_kg=2.0")
+    known = rms("payload.mass_kg=2.0", "payload.known_to_controllers=true")
+    assert unknown > 3 * bare
+    assert known < unknown / 3

@@ -18,7 +18,7 @@ from ..control.baselines import ComputedTorque, SlidingMode, TaskSpacePID, scale
 from ..control.nfs import NeuralFuzzySystem
 from ..errors import ScenarioError
 from ..model import SlopeModel
-from ..robot import RobotDescription, load_robot
+from ..robot import RobotDescription, load_robot, with_payload
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .scenario import Scenario
 from .simulator import Result, SimulationSettings, simulate
@@ -138,24 +138,26 @@ def build_neural_fuzzy_system(scenario: Scenario, plant: SlopeModel, trajectory:
     return nfs
 
 
-def _controller(scenario: Scenario, plant: SlopeModel, trajectory: TaskTrajectory, rows) -> Controller:
+def _controller(scenario: Scenario, model: SlopeModel, trajectory: TaskTrajectory, rows) -> Controller:
+    """The scenario's controller on ``model``: the plant, or the plant without an unknown payload (same
+    kinematics; computed torque and the ANFC's nominal prior use its dynamics)."""
     options = scenario.controller
     shared = dict(k_p=options.kp, lam=options.lambda_, measured_force=options.measured_force,
                   task_indices=None if options.task_indices is None else rows)
     try:
         if options.name == "anfc":
-            nfs = build_neural_fuzzy_system(scenario, plant, trajectory, rows)
-            return ANFC(plant, nfs=nfs, k_i=options.ki, k_eps=options.k_epsilon,
+            nfs = build_neural_fuzzy_system(scenario, model, trajectory, rows)
+            return ANFC(model, nfs=nfs, k_i=options.ki, k_eps=options.k_epsilon,
                         boundary_layer=options.boundary_layer, gamma_w=options.anfc.gamma_w,
                         gamma_center=options.anfc.gamma_center, gamma_sigma=options.anfc.gamma_sigma,
                         inputs=tuple(options.anfc.inputs), update_every=scenario.nfs_update_every, **shared)
         if options.name == "pid":
-            return TaskSpacePID(plant, k_i=options.ki, k_eps=options.k_epsilon,
+            return TaskSpacePID(model, k_i=options.ki, k_eps=options.k_epsilon,
                                 boundary_layer=options.boundary_layer, **shared)
         if options.name == "computed-torque":
-            return ComputedTorque(plant, mass_scale=options.computed_torque.mass_scale, k_i=options.ki,
+            return ComputedTorque(model, mass_scale=options.computed_torque.mass_scale, k_i=options.ki,
                                   k_eps=options.k_epsilon, boundary_layer=options.boundary_layer, **shared)
-        return SlidingMode(plant, k_s=options.sliding_mode.switching_gain,
+        return SlidingMode(model, k_s=options.sliding_mode.switching_gain,
                            boundary_layer=options.sliding_mode.boundary_layer, **shared)
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
@@ -175,7 +177,15 @@ def build_run(scenario: Scenario) -> RunSetup:
         robot = load_robot(scenario.robot)
     except ValueError as exc:
         raise ScenarioError(f"field 'robot': {exc}") from None
+    payload = scenario.payload
+    controller_model = None
+    if payload.mass_kg > 0:
+        described = robot
+        robot = with_payload(robot, payload.mass_kg, payload.com_m)
+        if not payload.known_to_controllers:  # same kinematics, dynamics without the payload
+            controller_model = SlopeModel(described, scenario.slope_deg)
     plant = SlopeModel(robot, scenario.slope_deg)
+    controller_model = controller_model or plant
     n_q = plant.n_q
     if len(scenario.trajectory.initial_joints_deg) != plant.n_joints:
         raise ScenarioError(f"field 'trajectory.initial_joints_deg' must hold {plant.n_joints} angles for "
@@ -201,7 +211,7 @@ def build_run(scenario: Scenario) -> RunSetup:
         force = StepForce(list(force_options.force_n) + [0.0, 0.0, 0.0], t_on_s=force_options.start_s,
                           t_off_s=force_options.stop_s)
     disturbances = Disturbances(n_q, torque_noise=noise, external_force=force)
-    controller = _controller(scenario, plant, trajectory, rows)
+    controller = _controller(scenario, controller_model, trajectory, rows)
     integration, limits = scenario.integration, scenario.limits
     settings = SimulationSettings(
         duration_s=scenario.duration_s, control_period_s=integration.control_period_s,

@@ -173,6 +173,15 @@ class LimitsSchema(_Strict):
     max_jacobian_condition: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 1e6
 
 
+class PayloadSchema(_Strict):
+    """``[payload]``: a point mass carried at the end-effector (COM in DH frame n), in the plant only unless
+    ``known_to_controllers`` (then the computed-torque model and the ANFC's nominal prior include it)."""
+
+    mass_kg: Annotated[float, Field(ge=0, le=1000, allow_inf_nan=False)] = 0.0
+    com_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = [0.0, 0.0, 0.0]
+    known_to_controllers: bool = False
+
+
 class MetricsSchema(_Strict):
     """``[metrics]``: how the summary judges the force-step recovery."""
 
@@ -196,6 +205,7 @@ class Scenario(_Strict):
     initial: InitialSchema = InitialSchema()
     limits: LimitsSchema = LimitsSchema()
     metrics: MetricsSchema = MetricsSchema()
+    payload: PayloadSchema = PayloadSchema()
 
     @model_validator(mode="after")
     def _consistent(self):
