@@ -224,6 +224,70 @@ def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, f
         sys.exit(1)
 
 
+@cli.command("sweep")
+@click.argument("scenario")
+@click.option("--vary", "variations", multiple=True, required=True, metavar="KEY=V1,V2,...",
+              help="A field and the values to try (repeatable: every combination runs), e.g. --vary slope_deg=0,15,30.")
+@click.option("--controller", type=_controller_choice(), default=None, help="Controller for every run.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Output folder (default runs/<scenario>-sweep); one numbered subfolder per run.")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a field in every run.")
+@click.option("--progress/--no-progress", default=True, show_default=True, help="Show a progress bar.")
+def sweep_command(scenario: str, variations, controller, out_dir, overrides, progress: bool) -> None:
+    """Run SCENARIO for every combination of --vary values; print one table, write sweep.csv and sweep.json."""
+    import csv
+
+    from .analysis.outputs import write_metrics
+    from .analysis.report import SWEEP_METRICS, run_sweep, split_values
+    from .sim.scenario import load_scenario
+    parsed = []
+    for item in variations:
+        key, separator, text = item.partition("=")
+        values = split_values(text)
+        if not separator or not key.strip() or not values:
+            raise UserError(f"--vary '{item}': expected KEY=V1,V2,..., e.g. --vary slope_deg=0,15,30")
+        parsed.append((key.strip(), values))
+    count = 1
+    for _, values in parsed:
+        count *= len(values)
+    if count > 1000:
+        raise UserError(f"--vary: {count} combinations; at most 1000 runs per sweep")
+    base = list(overrides) + ([f'controller.name="{controller}"'] if controller is not None else [])
+    first = load_scenario(scenario, overrides=base)
+    folder = Path(out_dir) if out_dir is not None else Path("runs") / f"{first.name}-sweep"
+    from tqdm import tqdm
+    bar = tqdm(total=count, unit="run", disable=not progress or None, leave=False)
+    try:
+        rows = run_sweep(lambda extra: load_scenario(scenario, overrides=base + extra), parsed, folder,
+                         on_run=lambda row: bar.update(1))
+    except OSError as exc:
+        raise UserError(f"--out: {exc}") from None
+    finally:
+        bar.close()
+    keys = [key for key, _ in parsed]
+    table = Table("run", *keys, "status", "RMS pos (mm)", "max pos (mm)", "RMS orient (°)", "peak after step (mm)",
+                  "peak τ (N·m)", title=f"{first.name}: sweep of {', '.join(keys)} ({count} runs)")
+
+    def cell(value, digits=3):
+        return "—" if value is None else f"{value:.{digits}f}"
+
+    for row in rows:
+        table.add_row(str(row["run"]), *[str(row[key]) for key in keys], row["status"],
+                      cell(row["rms_position_error_mm"]), cell(row["max_position_error_mm"]),
+                      cell(row["rms_orientation_error_deg"]), cell(row["peak_position_error_after_force_mm"]),
+                      cell(row["peak_torque_nm"]))
+    _console().print(table)
+    with open(folder / "sweep.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=["run", *keys, "status", *SWEEP_METRICS, "folder"])
+        writer.writeheader()
+        writer.writerows(rows)
+    write_metrics(folder / "sweep.json", {"rows": rows})
+    _console().print(f"wrote {len(rows)} runs, sweep.csv and sweep.json to {folder}")
+    if any(row["status"] != "completed" for row in rows):
+        print(f"error: some runs stopped on a numerical failure (logs kept in {folder})", file=sys.stderr)
+        sys.exit(1)
+
+
 @cli.command("check-step")
 @click.argument("scenario")
 @click.option("--duration", type=click.FloatRange(0.0, 3600.0, min_open=True), default=0.5, show_default=True,

@@ -120,3 +120,36 @@ def test_compare_rejects_unknown_controller(capsys):
     assert main(["compare", "paper", "--controllers", "anfc,magic"]) == 2
     assert capsys.readouterr().err.strip() == ("error: --controllers: unknown controller(s) magic; allowed: anfc, "
                                                "pid, computed-torque, sliding-mode")
+
+
+def test_sweep_runs_every_combination(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    argv = ["sweep", "paper", "--vary", "seed=1,2", "--vary", "slope_deg=10,20", "--controller", "pid",
+            "--out", str(out), "--no-progress", *SETS]
+    assert main(argv) == 0
+    assert "4 runs" in capsys.readouterr().out
+    import csv
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert [(row["seed"], row["slope_deg"]) for row in rows] == [("1", "10"), ("1", "20"), ("2", "10"), ("2", "20")]
+    assert all(row["status"] == "completed" for row in rows)
+    for row in rows:
+        scenario = (out / f"{int(row['run']):03d}" / "scenario.toml").read_text()
+        assert f"seed = {row['seed']}" in scenario and f"slope_deg = {float(row['slope_deg'])}" in scenario
+    assert rows[0]["rms_torque_nm"] != rows[2]["rms_torque_nm"]   # another noise draw
+
+
+@pytest.mark.parametrize("vary, fragment", [
+    ("slope_deg", "expected KEY=V1,V2"),
+    ("slope_deg=10,75", "field 'slope_deg'"),
+    ("nonsense=1", "field 'nonsense' is not a known key"),
+])
+def test_sweep_bad_variation(tmp_path, capsys, vary, fragment):
+    assert main(["sweep", "paper", "--vary", vary, "--out", str(tmp_path / "s"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and fragment in err and "\n" not in err
+    assert not (tmp_path / "s").exists()
+
+
+def test_split_values_keeps_lists_together():
+    from momaslope.analysis.report import split_values
+    assert split_values("0, 15,[1,2,3],'a,b'") == ["0", "15", "[1,2,3]", "'a,b'"]

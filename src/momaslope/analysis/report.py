@@ -14,7 +14,7 @@ from ..sim.simulator import Result
 from .metrics import compute_metrics
 from .outputs import METRICS, SCENARIO, TIMESERIES, OutputFolder, write_metrics, write_timeseries
 
-__all__ = ["RunReport", "run_to_folder", "scenario_metrics"]
+__all__ = ["RunReport", "run_to_folder", "scenario_metrics", "run_sweep", "split_values", "SWEEP_METRICS"]
 
 
 @dataclass
@@ -72,3 +72,56 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
         folder.discard()
         raise
     return RunReport(result=result, metrics=metrics, files=files, folder=folder.path)
+
+
+#: Metrics reported per run of a sweep (columns of sweep.csv).
+SWEEP_METRICS = ("rms_position_error_mm", "max_position_error_mm", "rms_orientation_error_deg",
+                 "position_error_at_end_mm", "peak_position_error_after_force_mm", "recovery_time_s",
+                 "rms_torque_nm", "peak_torque_nm", "wall_time_s")
+
+
+def split_values(text: str) -> list[str]:
+    """Split ``"0,15,[1,2],x"`` at the commas outside brackets and quotes."""
+    parts, depth, quote, current = [], 0, "", ""
+    for character in text:
+        if quote:
+            quote = "" if character == quote else quote
+        elif character in "\"'":
+            quote = character
+        elif character in "[{":
+            depth += 1
+        elif character in "]}":
+            depth -= 1
+        elif character == "," and depth == 0:
+            parts.append(current.strip())
+            current = ""
+            continue
+        current += character
+    parts.append(current.strip())
+    return [part for part in parts if part]
+
+
+def run_sweep(load, variations: list[tuple[str, list[str]]], out_dir: str | Path, *, on_run=None) -> list[dict]:
+    """Run every combination of ``variations`` ([(key, [value texts])], a Cartesian product).
+
+    ``load(overrides)`` returns the validated scenario for a list of ``key=value`` overrides (so every
+    combination is validated before anything runs). Each run goes to ``out_dir/<k>/`` without figures;
+    returns one row per run: the values, the folder, the status and :data:`SWEEP_METRICS`; ``on_run(row)``
+    is called after each run.
+    """
+    import itertools
+
+    keys = [key for key, _ in variations]
+    combinations = list(itertools.product(*[values for _, values in variations]))
+    scenarios = [load([f"{key}={value}" for key, value in zip(keys, combination)]) for combination in combinations]
+    rows = []
+    for index, (combination, scenario) in enumerate(zip(combinations, scenarios)):
+        folder = Path(out_dir) / f"{index:03d}"
+        report = run_to_folder(scenario, folder, figures=False)
+        row = {"run": index, **dict(zip(keys, combination)), "folder": str(folder),
+               "status": report.metrics["status"]}
+        row.update({name: report.metrics.get(name) for name in SWEEP_METRICS})
+        rows.append(row)
+        if on_run is not None:
+            on_run(row)
+    return rows
