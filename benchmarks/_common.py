@@ -51,6 +51,17 @@ def header(name: str) -> str:
             f"# {machine()}; load average {load:.2f}")
 
 
+def single_thread_header(title: str, load_average: float) -> list[str]:
+    """The header lines of the single-thread Numba benchmarks (title, date, commit, machine, how run)."""
+    return [title,
+            f"date     {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
+            f"commit   {commit()}",
+            f"machine  {machine()}",
+            "run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
+            f"         load average at start {load_average:.2f} on {os.cpu_count()} CPUs",
+            ""]
+
+
 def record(filename: str, text: str) -> Path:
     """Write ``text`` to benchmarks/results/<filename> and return the path."""
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,6 @@ load average at the start is recorded with the results.
 
 from __future__ import annotations
 
-import datetime
 import os
 import time
 import timeit
@@ -29,7 +28,7 @@ from numba import njit
 
 from momaslope import SlopeModel, load_robot
 from momaslope.model.compiled import CompiledModel, forward_dynamics, pose_and_jacobian, rk4_step
-from _common import commit, machine  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from _common import single_thread_header  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 
 RESULTS = Path(__file__).parent / "results" / "bench_compiled.txt"
@@ -125,14 +124,8 @@ def main() -> None:
     lines.append(f"rk4_step in a compiled loop: {worst_rk4:.2f} µs, {verdict} the {TARGET_RK4_US:.0f} µs target; "
                  f"1.2e6 steps (12 s at T_s = {DT:g} s) ≈ {1.2e6 * worst_rk4 * 1e-6:.1f} s of plant integration")
     text = "\n".join([
-        f"bench_compiled  {model.robot.name}, n = {model.n_joints}, slope {SLOPE_DEG:g}°, "
-        f"njit loops of {LOOP_CALLS} calls, RK4 dt = {DT:g} s",
-        f"date     {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
-        f"commit   {commit()}",
-        f"machine  {machine()}",
-        "run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
-        f"         load average at start {load_average:.2f} on {os.cpu_count()} CPUs",
-        "",
+        *single_thread_header(f"bench_compiled  {model.robot.name}, n = {model.n_joints}, slope {SLOPE_DEG:g}°, "
+                              f"njit loops of {LOOP_CALLS} calls, RK4 dt = {DT:g} s", load_average),
         *lines,
     ])
     print(text)

@@ -18,7 +18,6 @@ only adds time slicing), so the load average at the start is recorded with the r
 
 from __future__ import annotations
 
-import datetime
 import os
 import time
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from momaslope.control.nfs import NeuralFuzzySystem
-from _common import commit, machine  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
+from _common import single_thread_header  # noqa: E402  (benchmarks/ is on sys.path when run as a script)
 
 
 RESULTS = Path(__file__).parent / "results" / "bench_nfs.txt"
@@ -95,13 +94,8 @@ def main() -> None:
     verdict = "within" if worst_adapt <= BUDGET_US else "OVER"
     lines.append(f"worst-case adapt {worst_adapt:.1f} µs: {verdict} the {BUDGET_US:.0f} µs budget")
     text = "\n".join([
-        f"bench_nfs  K={K} N_r={N_R} N_i={N_I}  dt={DT} s, Γ_w={GAMMA_W}, Γ_ϖ={GAMMA_CENTER}, Γ_σ={GAMMA_SIGMA}",
-        f"date     {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
-        f"commit   {commit()}",
-        f"machine  {machine()}",
-        "run      one thread (Numba njit(cache=True), no parallel, no fastmath); not pinned: the machine is shared,",
-        f"         load average at start {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs",
-        "",
+        *single_thread_header(f"bench_nfs  K={K} N_r={N_R} N_i={N_I}  dt={DT} s, Γ_w={GAMMA_W}, "
+                              f"Γ_ϖ={GAMMA_CENTER}, Γ_σ={GAMMA_SIGMA}", os.getloadavg()[0]),
         *lines,
     ])
     print(text)
