@@ -11,6 +11,7 @@ import types
 
 import numpy as np
 import pytest
+import scipy.linalg
 from numba import njit
 
 from momaslope import ModelError, SlopeModel, load_robot
@@ -197,6 +198,36 @@ def test_jacobian_dot_times_qdot_matches_slope_model(models, rng):
     for _ in range(5):
         zeta, qdot, _, _ = random_state(rng, slope_model)
         assert_close(model.jacobian_dot_times_qdot(zeta, qdot), slope_model.jacobian_dot(zeta, qdot) @ qdot)
+
+
+@pytest.mark.parametrize("n_joints, slope", [(n, s) for n in ARMS if n <= 4 for s in SLOPES])
+def test_task_space_force_is_eq_9_of_the_pinocchio_path(n_joints, slope, rng):
+    """M̄ẍ* + V̄ẋ* + Ḡ by the kernel (polarised RNEA and end-effector accelerations, no matrices) against
+    SlopeModel.task_space (Pinocchio's M, Coriolis matrix, J̇ and explicit inverses), ẋ* ≠ ẋ; square J_c
+    (the kernel's domain: a redundant arm's computed torque stays on the Pinocchio path)."""
+    slope_model = SlopeModel(_robot(n_joints), slope)
+    model = CompiledModel.from_model(slope_model)
+    work = model.workspace()
+    for _ in range(5):
+        zeta, qdot, _, _ = random_state(rng, slope_model)
+        # the n + 2 most independent rows of J (all six for n = 4), by QR with column pivoting of Jᵀ
+        rows = np.sort(scipy.linalg.qr(slope_model.jacobian(zeta).T, pivoting=True)[2][:slope_model.n_q])
+        x_dot_star, x_ddot_star = rng.normal(size=rows.size), rng.normal(scale=3.0, size=rows.size)
+        jacobian = np.ascontiguousarray(slope_model.jacobian(zeta))
+        out = np.zeros(rows.size)
+        assert compiled.task_space_force(model.params, work, zeta, qdot, jacobian, rows, x_dot_star, x_ddot_star, out)
+        task_mass, task_coriolis, task_gravity = slope_model.task_space(zeta, qdot, task_indices=rows)
+        assert_close(out, task_mass @ x_ddot_star + task_coriolis @ x_dot_star + task_gravity, rtol=1e-9)
+
+
+def test_task_space_force_reports_a_singular_jacobian(models):
+    slope_model, model = models
+    rows = np.arange(min(slope_model.n_q, 6))
+    out = np.full(rows.size, 7.0)
+    ok = compiled.task_space_force(model.params, model.workspace(), np.zeros(slope_model.n_zeta),
+                                   np.zeros(slope_model.n_q), np.zeros((6, slope_model.n_q)), rows,
+                                   np.zeros(rows.size), np.zeros(rows.size), out)
+    assert not ok and np.all(out == 7.0)
 
 
 # --------------------------------------------------------------------------------- compiled caller

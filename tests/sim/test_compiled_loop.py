@@ -38,8 +38,12 @@ def assert_same_columns(python, compiled, rtol=1e-9):
     ["controller.name=sliding-mode", "controller.measured_force=true", "controller.kp=[90,90,90,80,80,80]"],
     ["controller.name=anfc", "integration.method=semi-implicit-euler"],
     ["controller.name=pid", "integration.method=semi-implicit-euler", "integration.substeps=3"],
+    ["controller.name=computed-torque"],
+    ["controller.name=computed-torque", "controller.computed_torque.mass_scale=0.8",
+     "controller.measured_force=true"],
 ], ids=["anfc", "pid", "anfc-measured-force-keps", "anfc-eq14-other-inputs", "pid-undisturbed", "sliding-mode",
-        "sliding-mode-measured-force", "anfc-semi-implicit-euler", "pid-semi-implicit-euler-substeps"])
+        "sliding-mode-measured-force", "anfc-semi-implicit-euler", "pid-semi-implicit-euler-substeps", "computed-torque",
+        "computed-torque-mismatched-measured-force"])
 def test_compiled_loop_reproduces_the_python_loop(overrides):
     python, compiled = both(*overrides)
     assert python.status == compiled.status == "completed"
@@ -60,7 +64,7 @@ def test_same_failure_time_and_cause():
 
 
 def test_compiled_engine_refuses_what_it_cannot_run():
-    scenario = load_scenario("paper", overrides=REDUCED + ["controller.name=computed-torque",
+    scenario = load_scenario("paper", overrides=REDUCED + ["integration.mode=continuous",
                                                            "integration.engine=compiled"])
     with pytest.raises(ScenarioError, match="integration.engine"):
         run_scenario(scenario)

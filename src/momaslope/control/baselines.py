@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ModelError
 from ..model import SlopeModel
+from ..model.compiled import CompiledModel
 from ..reference import Reference
 from ..robot.transform import scaled_robot
 from ._checks import diagonal_gain, real_number
 from .base import ControlOutput
 from .error_system import TaskErrors
-from .law import COMPENSATION_GIVEN, TASK_GAMMA, error_system
+from .law import COMPENSATION_GIVEN, COMPENSATION_MODEL, TASK_GAMMA, error_system, model_compensation
 from .task_space import TaskSpaceController
 
 __all__ = ["TaskSpacePID", "ComputedTorque", "SlidingMode"]
@@ -142,20 +144,45 @@ class ComputedTorque(TaskSpacePID):
         else:
             self.controller_model = SlopeModel(scaled_robot(model.robot, mass_scale), model.slope_deg)
             self.name = f"computed_torque_mass{mass_scale:g}"
+        self._compiled_model = None
+        if self.n_task == self.n_q:  # square J_c: g by the compiled kernel, so the law compiles too
+            try:
+                self._compiled_model = CompiledModel.from_model(self.controller_model)
+            except ModelError:
+                pass
+        if self._compiled_model is not None:
+            self.compensation = COMPENSATION_MODEL
+            self._model_work = self._compiled_model.workspace()
 
     def __repr__(self) -> str:
         return (f"ComputedTorque(n_task={self.n_task}, mass_scale={self.mass_scale:g}, "
                 f"measured_force={self.measured_force})")
 
     def compiled_law(self):
-        """None: g needs the controller model's dynamics every period (Python only)."""
-        return None
+        """The law with ``COMPENSATION_MODEL`` (g from :func:`~momaslope.control.law.model_compensation` on
+        :meth:`compensation_model` every period) for a square J_c; None for a redundant arm (its g comes
+        from :meth:`~momaslope.model.SlopeModel.task_space` in Python, so it runs in the Python loop only)."""
+        if self._compiled_model is None:
+            return None
+        return TaskSpaceController.compiled_law(self)
+
+    def compensation_model(self) -> CompiledModel | None:
+        """The controller model as a :class:`~momaslope.model.compiled.CompiledModel` (None: redundant arm)."""
+        return self._compiled_model
 
     def _law(self):
         return TaskSpaceController.compiled_law(self)
 
     def _given_compensation(self, measured) -> np.ndarray:
-        """g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eq. (12) from the controller model, with ẋ_γ, ẍ_γ of eq. (11)."""
+        """g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eq. (12) from the controller model, with ẋ_γ, ẍ_γ of eq. (11): the
+        compiled kernel for a square J_c (the one the compiled loop calls), else eq. (9) generalised."""
+        if self._compiled_model is not None:
+            g = np.empty(self.n_task)
+            if not model_compensation(self._compiled_model.params, self._model_work, self._law(),
+                                      self._workspace(), measured.zeta, measured.qdot, measured.pose,
+                                      measured.jacobian, measured.reference, g):
+                raise ValueError("the task Jacobian is singular")
+            return g
         errors, task = np.empty((2, 6)), np.empty((3, self.n_task))
         x_dot = measured.jacobian @ measured.qdot
         error_system(measured.pose, x_dot, measured.reference, self.lam, self.task_indices, errors, task)

@@ -19,11 +19,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..model.compiled import task_space_force
 from ..model.kinematics import wrap_angle
 from ._nfs_kernels import nfs_adapt, nfs_value
 
 __all__ = ["LawGains", "CompiledLaw", "LawWorkspace", "make_law_workspace", "control_step",
-           "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
+           "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "COMPENSATION_MODEL", "model_compensation", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
            "BLOCK_X", "BLOCK_X_DOT", "BLOCK_X_D", "BLOCK_X_D_DOT", "BLOCK_X_D_DDOT", "BLOCK_X_GAMMA_DOT",
            "BLOCK_X_GAMMA_DDOT", "PART_COMPENSATION", "PART_SWITCHING", "PART_PROPORTIONAL", "PART_INTEGRAL",
            "PART_FORCE", "N_PARTS", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
@@ -46,9 +47,11 @@ class LawGains(NamedTuple):
     boundary_layer: np.ndarray
 
 
-#: What the compensation term c of eq. (17) is: none (PID, sliding mode), given by the caller in ``g``
-#: (computed torque: the model's g), or the NFS output ĝ (ANFC), computed by :func:`control_step`.
-COMPENSATION_NONE, COMPENSATION_GIVEN, COMPENSATION_NFS = 0, 1, 2
+#: What the compensation term c of eq. (17) is: none (PID, sliding mode), given by the caller in ``g``,
+#: the NFS output ĝ (ANFC), computed by :func:`control_step`, or a model's g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (computed
+#: torque), computed by :func:`model_compensation` into ``g`` before :func:`control_step` (which then reads
+#: it as given).
+COMPENSATION_NONE, COMPENSATION_GIVEN, COMPENSATION_NFS, COMPENSATION_MODEL = 0, 1, 2, 3
 
 #: What :func:`control_step` does with the NFS this period: hold the last ĝ, evaluate and adapt (one Euler
 #: step of eq. 19), or evaluate only.
@@ -298,3 +301,24 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
         for r in range(rows.shape[0]):
             integral[r] += integral_dt * gamma[r]
     return ok
+
+
+@njit(cache=True)
+def model_compensation(params, model_work, law, work, zeta, qdot, pose, jacobian, reference, g):
+    """Computed torque's c of eq. (17): g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eqs. (9), (12) into ``g``, with ẋ_γ, ẍ_γ of
+    eq. (11) from the measured x, ẋ = Jq̇ and the reference, and (M̄, V̄, Ḡ) of the controller model
+    ``params`` (a :class:`~momaslope.model.compiled.ModelParams`; ``model_work`` its own workspace).
+
+    The law's rows must make a square J_c (m = n + 2). Writes ẋ, the errors and the task rows of ``work``
+    (as :func:`control_step` does again). Returns False if J_c is exactly singular.
+    """
+    rows = law.gains.rows
+    n_q = jacobian.shape[1]
+    for i in range(6):
+        acc = 0.0
+        for j in range(n_q):
+            acc += jacobian[i, j] * qdot[j]
+        work.x_dot[i] = acc
+    error_system(pose, work.x_dot, reference, law.gains.lam, rows, work.errors, work.task)
+    return task_space_force(params, model_work, zeta, qdot, jacobian, rows, work.task[TASK_X_GAMMA_DOT],
+                            work.task[TASK_X_GAMMA_DDOT], g)

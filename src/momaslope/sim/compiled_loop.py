@@ -1,4 +1,5 @@
-"""The sampled closed loop compiled with Numba, for every controller whose law compiles (ANFC, PID, sliding mode).
+"""The sampled closed loop compiled with Numba, for every controller whose law compiles (ANFC, PID, sliding
+mode, computed torque with a square J_c).
 
 The same loop as :func:`momaslope.sim.simulator.simulate` in ``sampled`` mode — a zero-order-hold controller
 at period T_c, ``substeps`` RK4 steps of the plant per period, disturbances held over each RK4 step at their
@@ -24,7 +25,8 @@ import numpy as np
 from numba import njit
 
 from ..control.base import ControlOutput
-from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, control_step, make_law_workspace
+from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, control_step, make_law_workspace,
+                           model_compensation)
 from ..errors import SimulationDiverged
 from ..model.compiled import (C_TRACK, C_WHEEL_RADIUS, METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, CompiledModel,
                               kinematics_at, plant_step)
@@ -111,11 +113,12 @@ def _put(row, position, values, count):
 
 @njit(cache=True)
 def _loop(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
-          measures_force, integral, g, held, g_step, limits, log_state, log_values):
+          measures_force, model_params, model_work, integral, g, held, g_step, limits, log_state, log_values):
     """Run control steps ``begin`` ≤ k < ``end`` (k = plan.steps is the final sample), continuing a run whose
     first ``logged`` log rows are written; log rows hold [t, state | τ, τ_dist, F, x_d, ẋ_d, ẍ_d, ∫γ (before),
     c, 1/Σφ² of the last NFS evaluation, |Δĝ| of the last NFS update (``g_step``, carried between calls)].
-    Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``)."""
+    ``model_params``, ``model_work``: the controller model of a ``COMPENSATION_MODEL`` law (computed torque;
+    otherwise unused). Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``)."""
     n_q = law_work.tau.shape[0]
     n_zeta = n_q + 3
     m = integral.shape[0]
@@ -150,6 +153,9 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
         evaluate_segments(segments, segment_step, t, reference)
         kinematics_at(params, work, zeta, pose, jacobian)  # also the placements of the first plant stage
         zeta_dot_into(zeta, qdot, wheel_radius, track, zeta_dot)
+        if law.compensation == COMPENSATION_MODEL and not model_compensation(
+                model_params, model_work, law, law_work, zeta, qdot, pose, jacobian, reference, g):
+            return logged, STOP_NONFINITE_TAU, k
         ok = control_step(law, law_work, zeta, zeta_dot, qdot, pose, jacobian, reference, measured, measures_force,
                           integral, g, nfs_mode, plan.period * plan.update_every, 0.0 if final else plan.period)
         if not ok or not _finite(tau):
@@ -226,7 +232,10 @@ def simulate_compiled(plant, controller, reference: SampledReference, disturbanc
     log_values = np.zeros((n_log, 2 * n_q + 6 + 18 + 4 * m))
     state = np.concatenate([np.asarray(zeta0, dtype=float), np.asarray(qdot0, dtype=float)])
     measures_force = bool(controller_measures_force)
-    arguments = (reference.coefficients, reference.step_s, disturbance, law, law_work, measures_force)
+    controller_model = getattr(controller, "compensation_model", lambda: None)()
+    model = compiled if controller_model is None else controller_model
+    arguments = (reference.coefficients, reference.step_s, disturbance, law, law_work, measures_force,
+                 model.params, model.workspace())
 
     start = _time.perf_counter()  # warm-up: one final-sample evaluation on copies (compiles or loads the cache)
     _loop(params, compiled.workspace(), state.copy(), plan._replace(steps=0), 0, 1, 0, *arguments, integral.copy(),

@@ -172,7 +172,7 @@ class IntegrationSchema(_Strict):
     # "rk4": classical Runge-Kutta, 4 forward dynamics per step; "semi-implicit-euler": 1 per step, first
     # order (`momaslope check-step SCENARIO --method semi-implicit-euler` shows what it costs in accuracy).
     method: Literal["rk4", "semi-implicit-euler"] = "rk4"
-    # "compiled": the Numba loop (sampled mode, ANFC or PID); "python": the reference loop; "auto": compiled
+    # "compiled": the Numba loop (sampled mode, every controller but a redundant arm's); "python": the reference loop; "auto": compiled
     # where it applies. Both give the same columns (to ~1e-9, tested).
     engine: Literal["auto", "compiled", "python"] = "auto"
     control_period_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 1e-4

@@ -65,11 +65,11 @@ State of the plant: ``state = [ζ (n+5), q̇ (n+2)]`` (2n + 7,). Units SI, angle
 from .flatten import CompiledModel
 from .kernels import (METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, bias, forward_dynamics, jacobian_dot_times_qdot,
                       kinematics_at, mass_matrix, plant_rate, plant_step, pose_and_jacobian, rk4_step,
-                      semi_implicit_euler_step)
+                      semi_implicit_euler_step, task_space_force)
 from .layout import *  # noqa: F401,F403  (the layout constants, for compiled callers)
 from .layout import JOINT_TYPE_CODES, ModelParams, Workspace, make_workspace
 
 __all__ = ["ModelParams", "Workspace", "CompiledModel", "make_workspace", "JOINT_TYPE_CODES",
            "mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "semi_implicit_euler_step",
            "plant_step", "METHOD_RK4", "METHOD_SEMI_IMPLICIT_EULER", "pose_and_jacobian", "kinematics_at",
-           "jacobian_dot_times_qdot"]
+           "jacobian_dot_times_qdot", "task_space_force"]

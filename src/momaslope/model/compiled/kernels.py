@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ..constraints import platform_null_space_into
@@ -12,7 +13,7 @@ from .layout import *  # noqa: F401,F403  (the column constants the kernels inde
 
 __all__ = ["mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "semi_implicit_euler_step",
            "plant_step", "METHOD_RK4", "METHOD_SEMI_IMPLICIT_EULER", "pose_and_jacobian", "kinematics_at",
-           "jacobian_dot_times_qdot"]
+           "jacobian_dot_times_qdot", "task_space_force"]
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -569,22 +570,15 @@ def kinematics_at(params, work, zeta, pose_out, jacobian_out):
 
 
 @njit(cache=True)
-def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
-    """J̇q̇ (6,) into ``out``, so that ẍ = Jq̈ + J̇q̇ (m/s², rad/s²).
+def _end_effector_acceleration(joint_index, constants, joints, system, out):
+    """ẍ (6,) of the end-effector for the joint rates in W_ZETA_DOT (ζ̇) and W_ZETA_ACC (ζ̈), without gravity:
+    ẍ = (∂x/∂ζ)ζ̈ + (∂²x/∂ζ²)(ζ̇, ζ̇). Needs :func:`_placements` and :func:`_end_effector` at ζ.
 
-    The end-effector's acceleration at q̈ = 0 (ζ̈ = dS̄/dt·q̇, no gravity) from the spatial velocity (v, ω) and
-    acceleration (a, α) of the last body at O_S: position rows ᴮR_S(a + α × p + ω × (v + ω × p)), Euler rows
-    E⁻¹(ᴮα − Ė·E⁻¹ᴮω) with Ė of kinematics.euler_zyz_rate_matrix_dot.
-    """
-    joint_index, constants, joints, system = params.joint_index, params.constants, work.joints, work.system
-    buffer = work.stages[5]
-    _load_state(buffer, zeta, qdot)
-    nz = zeta.shape[0]
-    _zeta_rates(constants, joints, system, buffer, nz)
-    _placements(joint_index, params.joint_data, joints, zeta, False)
-    _end_effector(joint_index, constants, joints, system)
+    From the spatial velocity (v, ω) and acceleration (a, α) of the last body at O_S: position rows
+    ᴮR_S(a + α × p + ω × (v + ω × p)), Euler rows E⁻¹(ᴮα − Ė·E⁻¹ᴮω) with Ė of
+    kinematics.euler_zyz_rate_matrix_dot."""
     _motion(joint_index, constants, joints, 0.0)
-    last = nz - 1
+    last = joints.shape[0] - 1
     c = constants
     b00, b01, b02 = c[C_ROTATION_BASE_SLOPE], c[C_ROTATION_BASE_SLOPE + 1], c[C_ROTATION_BASE_SLOPE + 2]
     b10, b11, b12 = c[C_ROTATION_BASE_SLOPE + 3], c[C_ROTATION_BASE_SLOPE + 4], c[C_ROTATION_BASE_SLOPE + 5]
@@ -622,3 +616,170 @@ def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
     return out
 
 
+@njit(cache=True)
+def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
+    """J̇q̇ (6,) into ``out``, so that ẍ = Jq̈ + J̇q̇ (m/s², rad/s²): the end-effector's acceleration at q̈ = 0
+    (ζ̇ = S̄q̇, ζ̈ = dS̄/dt·q̇, no gravity)."""
+    joint_index, constants, joints, system = params.joint_index, params.constants, work.joints, work.system
+    buffer = work.stages[5]
+    _load_state(buffer, zeta, qdot)
+    nz = zeta.shape[0]
+    _zeta_rates(constants, joints, system, buffer, nz)
+    _placements(joint_index, params.joint_data, joints, zeta, False)
+    _end_effector(joint_index, constants, joints, system)
+    return _end_effector_acceleration(joint_index, constants, joints, system, out)
+
+
+@njit(cache=True)
+def _lu_factor(a, pivots):
+    """In-place LU factorisation with partial pivoting, P·A = L·U (L unit lower, both stored in ``a``).
+    Returns False if a pivot is exactly zero."""
+    n = a.shape[0]
+    for k in range(n):
+        best, row = abs(a[k, k]), k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > best:
+                best, row = abs(a[i, k]), i
+        pivots[k] = row
+        if best == 0.0:
+            return False
+        if row != k:
+            for j in range(n):
+                a[k, j], a[row, j] = a[row, j], a[k, j]
+        inverse = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inverse
+            factor = a[i, k]
+            if factor != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= factor * a[k, j]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(a, pivots, b):
+    """b ← A⁻¹b in place, with ``a``, ``pivots`` from :func:`_lu_factor`."""
+    n = a.shape[0]
+    for k in range(n):
+        p = pivots[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= a[i, j] * b[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            b[i] -= a[i, j] * b[j]
+        b[i] /= a[i, i]
+
+
+@njit(cache=True)
+def _lu_solve_transposed(a, pivots, b):
+    """b ← A⁻ᵀb in place (Aᵀ = UᵀLᵀP), with ``a``, ``pivots`` from :func:`_lu_factor`."""
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= a[j, i] * b[j]
+        b[i] /= a[i, i]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            b[i] -= a[j, i] * b[j]
+    for k in range(n - 1, -1, -1):
+        p = pivots[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+
+
+@njit(cache=True)
+def task_space_force(params, work, zeta, qdot, jacobian, rows, x_dot_star, x_ddot_star, out):
+    """τ̄ = M̄ẍ* + V̄ẋ* + Ḡ (m,) of eq. (9) into ``out``: the task force of a square J_c = J[rows] (m = n+2)
+    at (ζ, q̇) for a task velocity ẋ* and acceleration ẍ* (computed torque's g of eq. 12 with ẋ_γ, ẍ_γ).
+
+    Without forming M̄, V̄, Ḡ: with u = J_c⁻¹ẋ* and a = J_c⁻¹(ẍ* − J̇_c(q̇)u), eq. (9) is
+    τ̄ = J_c⁻ᵀS̄ᵀ[M(S̄a + dS̄/dt·u) + V(ζ, ζ̇)S̄u + G]. The two products bilinear in (q̇, u) come from
+    quadratic forms by polarisation, B(p, w) = ¼[B(p + w) − B(p − w)] for a symmetric bilinear B:
+
+    * J̇_c(q̇)u = (∂²x/∂ζ²)(ζ̇, S̄u) + (∂x/∂ζ)(dS̄/dt·u) = ¼[ẍ(ζ̇ + S̄u, 2ζ̈ᵤ) − ẍ(ζ̇ − S̄u, −2ζ̈ᵤ)] with
+      ζ̈ᵤ = dS̄/dt·u and ẍ(ζ̇, ζ̈) the end-effector acceleration (the Hessian of x is symmetric);
+    * M ζ̈ + V(ζ, ζ̇)w + G = ¼[RNEA₂(ζ̇ + w, 2ζ̈) − RNEA₋₂(ζ̇ − w, −2ζ̈)] with w = S̄u, ζ̈ = S̄a + dS̄/dt·u
+      and RNEA_s(v, a) = Ma + V(ζ, v)v + s·G: V is the Christoffel form (Ṁ − 2V skew-symmetric), the one
+      ``pin.computeCoriolisMatrix`` returns and :meth:`SlopeModel.task_space` uses.
+
+    Two end-effector accelerations, two RNEA passes and an m × m LU (with a few small scratch arrays).
+    Returns False (``out`` untouched) if J_c is exactly singular.
+    """
+    joint_index, joint_data, constants = params.joint_index, params.joint_data, params.constants
+    joints, system = work.joints, work.system
+    nz = zeta.shape[0]
+    nq = qdot.shape[0]
+    m = rows.shape[0]
+    lu = np.empty((m, m))
+    pivots = np.empty(m, dtype=np.int64)
+    for r in range(m):
+        for j in range(nq):
+            lu[r, j] = jacobian[rows[r], j]
+    if not _lu_factor(lu, pivots):
+        return False
+    u = np.empty(m)
+    for r in range(m):
+        u[r] = x_dot_star[r]
+    _lu_solve(lu, pivots, u)
+    phi = zeta[2]
+    _null_space(constants, system, phi)
+    _placements(joint_index, joint_data, joints, zeta, True)
+    _end_effector(joint_index, constants, joints, system)
+    zeta_dot, w, zeta_acc = np.empty(nz), np.empty(nz), np.empty(nz)
+    for k in range(5):
+        zeta_dot[k] = system[S_NULL + 2 * k] * qdot[0] + system[S_NULL + 2 * k + 1] * qdot[1]
+        w[k] = system[S_NULL + 2 * k] * u[0] + system[S_NULL + 2 * k + 1] * u[1]
+    for i in range(5, nz):
+        zeta_dot[i] = qdot[i - 3]
+        w[i] = u[i - 3]
+    radius, track = constants[C_WHEEL_RADIUS], constants[C_TRACK]
+    heading_rate = radius / track * (qdot[1] - qdot[0])  # dS̄/dt·u: only the x_m, y_m rows depend on φ_m
+    forward_u = 0.5 * radius * (u[0] + u[1])
+    sdot_x, sdot_y = -math.sin(phi) * heading_rate * forward_u, math.cos(phi) * heading_rate * forward_u
+    plus, minus = np.empty(6), np.empty(6)
+    for sign in range(2):
+        s = 1.0 if sign == 0 else -1.0
+        for i in range(nz):
+            joints[i, W_ZETA_DOT] = zeta_dot[i] + s * w[i]
+            joints[i, W_ZETA_ACC] = 0.0
+        joints[0, W_ZETA_ACC] = 2.0 * s * sdot_x
+        joints[1, W_ZETA_ACC] = 2.0 * s * sdot_y
+        _end_effector_acceleration(joint_index, constants, joints, system, plus if sign == 0 else minus)
+    a = np.empty(m)
+    for r in range(m):
+        a[r] = x_ddot_star[r] - 0.25 * (plus[rows[r]] - minus[rows[r]])
+    _lu_solve(lu, pivots, a)
+    for k in range(5):
+        zeta_acc[k] = system[S_NULL + 2 * k] * a[0] + system[S_NULL + 2 * k + 1] * a[1]
+    zeta_acc[0] += sdot_x
+    zeta_acc[1] += sdot_y
+    for i in range(5, nz):
+        zeta_acc[i] = a[i - 3]
+    force = np.empty(nz)
+    for sign in range(2):
+        s = 1.0 if sign == 0 else -1.0
+        for i in range(nz):
+            joints[i, W_ZETA_DOT] = zeta_dot[i] + s * w[i]
+            joints[i, W_ZETA_ACC] = 2.0 * s * zeta_acc[i]
+        _motion(joint_index, constants, joints, 2.0 * s)
+        _forces(joint_index, joint_data, joints)
+        for i in range(nz):
+            if sign == 0:
+                force[i] = joints[i, W_BIAS]
+            else:
+                force[i] = 0.25 * (force[i] - joints[i, W_BIAS])
+    reduced = np.empty(m)  # S̄ᵀ·force, then J_c⁻ᵀ of it
+    reduced[0] = 0.0
+    reduced[1] = 0.0
+    for k in range(5):
+        reduced[0] += system[S_NULL + 2 * k] * force[k]
+        reduced[1] += system[S_NULL + 2 * k + 1] * force[k]
+    for i in range(5, nz):
+        reduced[i - 3] = force[i]
+    _lu_solve_transposed(lu, pivots, reduced)
+    for r in range(m):
+        out[r] = reduced[r]
+    return True
