@@ -124,6 +124,16 @@ def test_trials_carry_nothing_but_the_nfs():
     np.testing.assert_array_equal(records[1].final_nfs.parameters, setup.controller.nfs.snapshot().parameters)
 
 
+def test_vary_seed_gives_each_trial_a_new_noise_draw():
+    # adaptation off, so trial 2 with --vary-seed must be exactly the scenario run with seed + 1
+    frozen = load_scenario("paper-learned", overrides=TRIAL + ["controller.anfc.gamma_w=0", "seed=5"])
+    first, second = learning_trials(frozen, 2, vary_seed=True)
+    assert not np.array_equal(first.result.columns["tau_dist_L"], second.result.columns["tau_dist_L"])
+    reseeded = run_scenario(load_scenario("paper-learned", overrides=TRIAL + ["controller.anfc.gamma_w=0", "seed=6"]))
+    for name in reseeded.columns:
+        np.testing.assert_array_equal(second.result.columns[name], reseeded.columns[name], err_msg=name)
+
+
 def test_learn_writes_the_curve(tmp_path):
     out = tmp_path / "curve"
     assert main(["learn", "paper-learned", "--trials", "2", "--no-baselines", "--out", str(out),

@@ -78,17 +78,23 @@ class TrialRecord:
         return {name: self.trial if name == "trial" else self.metrics[name] for name in LEARNING_COLUMNS}
 
 
-def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, progress=None) -> list[TrialRecord]:
+def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, vary_seed: bool = False,
+                    progress=None) -> list[TrialRecord]:
     """Repeat ``scenario`` ``trials`` times; trial i > 1 starts its NFS from trial i − 1's final parameters.
 
     Each trial is built afresh from the scenario (:func:`~momaslope.sim.build.build_run`: plant state, ∫γ,
     the noise draw, the multirate phase), then its NFS parameters are replaced by those the previous trial
     ended with; nothing else is carried. Stops after a trial that does not complete (its record is kept).
 
+    With the same noise draw in every trial (the default) the NFS, whose χ may be a function of time along
+    the reference, can learn that draw as well as the dynamics; ``vary_seed`` gives trial i the seed
+    ``scenario.seed + i − 1`` (a new draw each trial), so that only what generalises across draws helps.
+
     Parameters
     ----------
     scenario : an ANFC scenario. trials : number of trials >= 1. g_every : ĝ − g is measured at every
-        ``g_every``-th logged sample (``rms_g_error``). progress : optional callable(trial, TrialRecord).
+        ``g_every``-th logged sample (``rms_g_error``). vary_seed : a new noise draw per trial.
+        progress : optional callable(trial, TrialRecord).
 
     Raises
     ------
@@ -102,10 +108,11 @@ def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, progre
         raise ScenarioError(f"trials must be an integer >= 1, got {trials!r}")
     records, carried = [], None
     for trial in range(1, trials + 1):
-        setup = build_run(scenario)
+        trial_scenario = _with_seed(scenario, scenario.seed + trial - 1) if vary_seed else scenario
+        setup = build_run(trial_scenario)
         if carried is not None:
             setup.controller.nfs.restore(carried)
-        result = run_scenario(scenario, setup=setup)
+        result = run_scenario(trial_scenario, setup=setup)
         metrics = compute_metrics(result, torque_limits=setup.robot.torque_limits, n_joints=setup.plant.n_joints,
                                   force_start_s=None)
         metrics["rms_g_error"] = g_error(setup, result, every=g_every)[0] if result.time.size else float("nan")
@@ -119,9 +126,15 @@ def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, progre
     return records
 
 
+def _with_seed(scenario: Scenario, seed: int) -> Scenario:
+    from ..sim.scenario import apply_overrides, scenario_from_dict
+    data = apply_overrides(scenario.to_dict(), [f"seed={seed}"])
+    return scenario_from_dict(data, source=f"{scenario.name} with seed {seed}")
+
+
 def baseline_levels(scenario: Scenario, controllers=("pid", "computed-torque")) -> dict:
     """{controller: (RMS, max position error in mm)} of ``scenario`` run with each baseline controller (same
-    noise draw and duration; computed torque uses the exact model and runs in the Python loop, slowly)."""
+    noise draw and duration; computed torque uses the exact plant model)."""
     from ..sim.scenario import apply_overrides, scenario_from_dict
     levels = {}
     for name in controllers:

@@ -19,8 +19,10 @@ from ._common import console as _console
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
               help="Override a scenario field, e.g. --set duration_s=4 (repeatable).")
 @click.option("--baselines/--no-baselines", default=True, show_default=True,
-              help="Also run the PID and exact computed torque (Python loop, slow) for the figure's levels.")
-def learn_command(scenario: str, trials: int, out_dir, overrides, baselines: bool) -> None:
+              help="Also run the PID and the exact computed torque for the figure's levels.")
+@click.option("--vary-seed", is_flag=True, default=False,
+              help="A new noise draw per trial (seed + trial − 1) instead of the same draw every trial.")
+def learn_command(scenario: str, trials: int, out_dir, overrides, baselines: bool, vary_seed: bool) -> None:
     """Run SCENARIO (an ANFC scenario) K times; trial i starts its NFS where trial i − 1 ended, everything
     else (state, ∫γ, noise draw) from the scenario. Writes learning.csv and learning.png."""
     from ..analysis.learning import baseline_levels, learning_trials, write_learning
@@ -40,7 +42,8 @@ def learn_command(scenario: str, trials: int, out_dir, overrides, baselines: boo
         raise UserError(f"--out: cannot write {folder}: {exc.strerror or exc}") from None
     console = _console()
     table = Table("trial", "RMS e_p (mm)", "max e_p (mm)", "RMS ‖ĝ − g‖", "status",
-                  title=f"{resolved.name}: {resolved.duration_s:g} s per trial")
+                  title=f"{resolved.name}: {resolved.duration_s:g} s per trial"
+                  + (", a new noise draw per trial" if vary_seed else ""))
 
     def report(trial, record):
         metrics = record.metrics
@@ -49,7 +52,7 @@ def learn_command(scenario: str, trials: int, out_dir, overrides, baselines: boo
         table.add_row(str(trial), f"{metrics['rms_position_error_mm']:.3f}",
                       f"{metrics['max_position_error_mm']:.3f}", f"{metrics['rms_g_error']:.3f}", metrics["status"])
 
-    records = learning_trials(resolved, trials, g_every=5, progress=report)
+    records = learning_trials(resolved, trials, g_every=5, vary_seed=vary_seed, progress=report)
     levels = baseline_levels(resolved) if baselines else None
     paths = write_learning(records, folder, levels=levels, title=f"{resolved.name}, {resolved.duration_s:g} s trials")
     console.print(table)
