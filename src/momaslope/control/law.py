@@ -218,39 +218,44 @@ def task_space_torque(jacobian, gains, gamma, integral, compensation, use_compen
     m = rows.shape[0]
     with_parts = parts.shape[0] == N_PARTS
     for j in range(n_q):
-        total = 0.0
+        tau[j] = 0.0
         if with_parts:
             for k in range(N_PARTS):
                 parts[k, j] = 0.0
-        for r in range(m):
-            value = gamma[r]
-            layer = gains.boundary_layer[r]
-            if layer > 0.0:
-                switch = min(max(value / layer, -1.0), 1.0)
-            else:
-                switch = np.sign(value)
-            switching = -(gains.k_eps[r] * switch)
-            proportional = -(gains.k_p[r] * value)
-            integral_term = -(gains.k_i[r] * integral[r])
-            inner = switching + proportional + integral_term
-            if use_compensation:
-                inner = compensation[r] + inner
-            weight = jacobian[rows[r], j]
-            total += weight * inner
-            if with_parts:
+    # row by row: each row's task-space force once (not once per actuator), then its column of J_cᵀ; every
+    # τ_j still sums the rows in order
+    for r in range(m):
+        value = gamma[r]
+        layer = gains.boundary_layer[r]
+        if layer > 0.0:
+            switch = min(max(value / layer, -1.0), 1.0)
+        else:
+            switch = np.sign(value)
+        switching = -(gains.k_eps[r] * switch)
+        proportional = -(gains.k_p[r] * value)
+        integral_term = -(gains.k_i[r] * integral[r])
+        inner = switching + proportional + integral_term
+        if use_compensation:
+            inner = compensation[r] + inner
+        row = rows[r]
+        for j in range(n_q):
+            tau[j] += jacobian[row, j] * inner
+        if with_parts:
+            for j in range(n_q):
+                weight = jacobian[row, j]
                 if use_compensation:
                     parts[PART_COMPENSATION, j] += weight * compensation[r]
                 parts[PART_SWITCHING, j] += weight * switching
                 parts[PART_PROPORTIONAL, j] += weight * proportional
                 parts[PART_INTEGRAL, j] += weight * integral_term
-        if use_force:
+    if use_force:
+        for j in range(n_q):
             force = 0.0
             for i in range(6):
                 force += jacobian[i, j] * f_ext[i]
-            total -= force
+            tau[j] -= force
             if with_parts:
                 parts[PART_FORCE, j] = -force
-        tau[j] = total
 
 
 @njit(cache=True)
