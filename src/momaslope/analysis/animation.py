@@ -32,7 +32,7 @@ from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from ..robot.description import RobotDescription
 
-__all__ = ["RunFolderError", "RunData", "RobotGeometry", "AnimationFrames", "CONTACT_COLUMNS", "ANIMATION",
+__all__ = ["RunFolderError", "RunData", "RobotGeometry", "MeshPart", "AnimationFrames", "CONTACT_COLUMNS", "ANIMATION",
            "load_run", "robot_geometry", "sample_rows", "animation_frames", "write_animation_html",
            "render_video", "animate_run", "margin_colour", "read_animation_data"]
 
@@ -130,6 +130,17 @@ def load_run(folder: str | Path) -> RunData:
 
 
 # -------------------------------------------------------------------------------------------- geometry
+@dataclass(frozen=True, eq=False)
+class MeshPart:
+    """A URDF visual mesh to draw: ``file`` placed by ``transform`` (4×4, scale included: mesh coordinates
+    to the node's frame) on ``node`` — 0 for frame m (the platform), k for arm joint k's frame G_k."""
+
+    node: int
+    file: str
+    transform: np.ndarray
+    link: str
+
+
 @dataclass(frozen=True)
 class RobotGeometry:
     """Shapes of the robot in its own frames (m), derived from the robot file.
@@ -139,6 +150,8 @@ class RobotGeometry:
     wheel_radius, wheel_width : r_f, and the disc width from the diametral inertia m(3r² + w²)/12.
     link_segments : per link, the DH row's points in the joint frame (origin, d·z, the frame-i origin).
     link_radius : per link, r from the inertia about the segment (m r²/2 of a solid cylinder).
+    meshes : the URDF visual meshes to draw (:class:`MeshPart`), empty for a DH arm or without meshes.
+    link_has_segment : per link, whether it is drawn as segments (no mesh, or one of its meshes missing).
     """
 
     body_size: tuple[float, float, float]
@@ -150,6 +163,8 @@ class RobotGeometry:
     caster_radius: float
     link_segments: tuple[tuple[tuple[float, float, float], ...], ...]
     link_radius: tuple[float, ...]
+    meshes: tuple = ()
+    link_has_segment: tuple[bool, ...] = ()
 
     @property
     def contacts(self) -> np.ndarray:
@@ -158,8 +173,43 @@ class RobotGeometry:
                          [-self.caster_offset, 0.0, -self.wheel_radius]])
 
 
-def robot_geometry(robot: RobotDescription) -> RobotGeometry:
-    """The shapes to draw for ``robot`` (see :class:`RobotGeometry`)."""
+def _mesh_parts(robot: RobotDescription) -> tuple[tuple, tuple[bool, ...]]:
+    """The drawable visual meshes of a URDF arm and, per link, whether it still needs its segments.
+
+    Mesh j of link k is drawn at G_k·placement_j·diag(scale_j); a mesh fixed to base_link at
+    T(l_G, 0, h_m)·R_mount·placement_j·diag(scale_j) in frame m (the mount of :func:`build_pinocchio_model`).
+    A missing file (warned when the robot was loaded) or a format the viewer cannot read leaves the link's
+    segments drawn.
+    """
+    import warnings
+    from ..robot.urdf import UrdfMeshWarning
+    from .meshes import MESH_FORMATS, mesh_format
+    arm, platform = robot.arm, robot.platform
+    drawn: list = [False] * len(arm.links)  # per link: False no mesh, True drawn, None one of them is missing
+    mount = np.eye(4)
+    mount[:3, :3] = arm.mount_rotation
+    mount[:3, 3] = (platform.mount_forward, 0.0, platform.mount_height)
+    parts = []
+    for mesh in arm.meshes:
+        readable = mesh.file is not None and mesh_format(mesh.file) is not None
+        if mesh.file is not None and not readable:
+            warnings.warn(f"urdf {arm.urdf}: link '{mesh.link}' <visual><mesh> {mesh.filename!r}: the viewer draws "
+                          f"{', '.join(MESH_FORMATS)} files only; the link is drawn as a segment",
+                          UrdfMeshWarning, stacklevel=3)
+        if not readable:
+            if mesh.joint > 0:
+                drawn[mesh.joint - 1] = None
+            continue
+        transform = mesh.placement @ np.diag([*mesh.scale, 1.0])
+        parts.append(MeshPart(node=mesh.joint, file=mesh.file, link=mesh.link,
+                              transform=mount @ transform if mesh.joint == 0 else transform))
+        if mesh.joint > 0 and drawn[mesh.joint - 1] is not None:
+            drawn[mesh.joint - 1] = True
+    return tuple(parts), tuple(state is not True for state in drawn)
+
+
+def robot_geometry(robot: RobotDescription, *, meshes: bool = True) -> RobotGeometry:
+    """The shapes to draw for ``robot`` (see :class:`RobotGeometry`); ``meshes=False`` ignores URDF meshes."""
     from ..model.kinematics import dh_transform
     platform = robot.platform
     body = platform.body
@@ -196,12 +246,14 @@ def robot_geometry(robot: RobotDescription) -> RobotGeometry:
             about_axis = float(unit @ np.asarray(link.body.inertia, dtype=float) @ unit)
             radius = math.sqrt(max(2.0 * about_axis / link.body.mass, 0.0))
         radii.append(float(np.clip(radius, 0.012, 0.08)))
+    parts, has_segment = (_mesh_parts(robot) if meshes and hasattr(arm, "tip")
+                          else ((), (True,) * len(segments)))
     return RobotGeometry(body_size=tuple(float(value) for value in size),
                          body_centre=tuple(float(value) for value in body.com),
                          wheel_radius=float(platform.wheel_radius), wheel_width=wheel_width,
                          track=float(platform.track), caster_offset=float(platform.caster_offset),
                          caster_radius=0.3 * float(platform.wheel_radius), link_segments=tuple(segments),
-                         link_radius=tuple(radii))
+                         link_radius=tuple(radii), meshes=parts, link_has_segment=has_segment)
 
 
 # ------------------------------------------------------------------------------------------- kinematics
@@ -348,6 +400,7 @@ class _Scene:
     nodes: list  # (path, matrices (K, 4, 4), visible (K,) bool or None)
     extras: dict
     bounds: np.ndarray  # (2, 3) min/max of the interesting region
+    meshes: list  # the paths of the URDF visual meshes' objects
 
 
 class _Builder:
@@ -446,9 +499,9 @@ def _import_meshcat():
     return meshcat.geometry
 
 
-def _build_scene(frames: AnimationFrames, model: SlopeModel) -> _Scene:
+def _build_scene(frames: AnimationFrames, model: SlopeModel, *, meshes: bool = True) -> _Scene:
     mg = _import_meshcat()
-    geometry = robot_geometry(model.robot)
+    geometry = robot_geometry(model.robot, meshes=meshes)
     build = _Builder()
     slope = model.slope
     base_from_slope = _homogeneous(rot_y(-slope), np.zeros(3))
@@ -529,8 +582,19 @@ def _build_scene(frames: AnimationFrames, model: SlopeModel) -> _Scene:
         stripe = mg.Box([1.6 * geometry.wheel_radius, geometry.wheel_width * 1.04, 0.22 * geometry.wheel_radius])
         build.add(f"{root}/wheel_{side}/stripe", stripe, _material("lambert", 0xf2c94c))
 
-    # The arm: per joint, a housing along the joint axis and cylinders along the DH row.
+    # The arm: the URDF's visual meshes (inlined, parsed by three.js) on their joints' nodes; every link
+    # without one: a housing along the joint axis and cylinders along the DH row (or joint to joint).
+    from .meshes import mesh_geometry
+    mesh_paths = []
+    for number, part in enumerate(geometry.meshes):
+        node = "platform" if part.node == 0 else f"link_{part.node}"
+        path = f"{root}/{node}/mesh_{number}"
+        shade = (0x4a5059, 0x6b7380)[part.node % 2]
+        build.add(path, mesh_geometry(part.file), _material("lambert", shade), part.transform)
+        mesh_paths.append(path)
     for index, (points, radius) in enumerate(zip(geometry.link_segments, geometry.link_radius), start=1):
+        if not geometry.link_has_segment[index - 1]:
+            continue
         path = f"{root}/link_{index}"
         build.add(f"{path}/joint", mg.Cylinder(2.6 * radius, 1.3 * radius), _material("lambert", 0x495057),
                   _homogeneous(np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float), np.zeros(3)))
@@ -590,7 +654,7 @@ def _build_scene(frames: AnimationFrames, model: SlopeModel) -> _Scene:
     extras["trace_indices_per_frame"] = per_segment
     points = np.vstack([frames.platform[:, :3, 3], frames.end_effector[:, :3, 3], frames.desired])
     return _Scene(commands=build.commands, nodes=nodes, extras=extras,
-                  bounds=np.vstack([points.min(axis=0), points.max(axis=0)]))
+                  bounds=np.vstack([points.min(axis=0), points.max(axis=0)]), meshes=mesh_paths)
 
 
 # ---------------------------------------------------------------------------------------------- HTML
@@ -630,7 +694,7 @@ def _payload(frames: AnimationFrames, scene: _Scene, *, title: str, speed: float
             "position_error_mm": _b64(frames.position_error_mm, "<f8"),
             "end_effector": _b64(frames.end_effector[:, :3, 3], "<f8"),
             "slope_deg": frames.slope_deg, "speed": speed, "commands": base64.b64encode(stream).decode("ascii"),
-            "nodes": nodes, "extras": extras, "contacts": frames.normal_forces is not None,
+            "nodes": nodes, "extras": extras, "contacts": frames.normal_forces is not None, "meshes": scene.meshes,
             "camera": _camera(scene.bounds)}
 
 
@@ -677,6 +741,7 @@ html, body { margin: 0; height: 100%; overflow: hidden; font: 14px/1.35 system-u
   <label>speed <select id="speed"></select></label>
 </div>
 <div id="status">loading</div>
+<pre id="probe" hidden></pre>
 <script type="application/json" id="momaslope-data">__DATA__</script>
 <script>
 __VIEWER__
@@ -805,6 +870,25 @@ _PLAYER = r"""
   if (query.get("robot") === "0") viewer.scene_tree.find(["momaslope", "robot"]).object.visible = false;
   if (query.has("t")) { simTime = Number(query.get("t")); show(frameAt(simTime)); setPlaying(false); }
   else { show(0); setPlaying(query.get("play") !== "0"); }
+  if (query.get("probe") === "1") {  // for checks: each mesh's vertex bounds in frame B (Z up), as three.js placed them
+    var THREE = MeshCat.THREE, root = viewer.scene_tree.object, toBase = new THREE.Matrix4();
+    var point = new THREE.Vector3(), probe = {};
+    root.updateMatrixWorld(true);
+    toBase.copy(root.matrixWorld).invert();
+    DATA.meshes.forEach(function (path) {
+      var object = viewer.scene_tree.find(split(path).concat(["<object>"])).object;
+      var matrix = new THREE.Matrix4().multiplyMatrices(toBase, object.matrixWorld);
+      var position = object.geometry.attributes.position, low = [Infinity, Infinity, Infinity];
+      var high = [-Infinity, -Infinity, -Infinity];
+      for (var i = 0; i < position.count; i++) {
+        point.fromBufferAttribute(position, i).applyMatrix4(matrix);
+        var xyz = [point.x, point.y, point.z];
+        for (var a = 0; a < 3; a++) { low[a] = Math.min(low[a], xyz[a]); high[a] = Math.max(high[a], xyz[a]); }
+      }
+      probe[path] = { low: low, high: high, count: position.count, matrix: Array.from(matrix.elements) };
+    });
+    document.getElementById("probe").textContent = JSON.stringify(probe);
+  }
   requestAnimationFrame(tick);
   if (status.className !== "error") status.textContent = "ready: " + count + " frames";
 })();
@@ -812,20 +896,21 @@ _PLAYER = r"""
 
 
 def write_animation_html(frames: AnimationFrames, model: SlopeModel, path: str | Path, *, title: str = "",
-                         speed: float = 1.0) -> Path:
+                         speed: float = 1.0, meshes: bool = True) -> Path:
     """Write the interactive scene of ``frames`` into one self-contained HTML file; return its path.
 
     The file holds meshcat's viewer bundle, the scene as meshcat commands (msgpack) and, as JSON in
     ``<script id="momaslope-data">``, the per-frame transforms (column-major 4×4, float32, frame B)
     and readouts. URL parameters: ``?t=SECONDS`` seeks and pauses, ``?speed=X``, ``?play=0``,
-    ``?robot=0`` hides the robot.
+    ``?robot=0`` hides the robot, ``?probe=1`` writes each mesh's bounds in frame B into ``<pre id="probe">``.
+    With ``meshes`` (and a URDF arm), the URDF's visual meshes are inlined and drawn (see :func:`robot_geometry`).
 
     Raises
     ------
     OSError
         If the file cannot be written.
     """
-    scene = _build_scene(frames, model)
+    scene = _build_scene(frames, model, meshes=meshes)
     data = json.dumps(_payload(frames, scene, title=title, speed=speed), separators=(",", ":"))
     data = data.replace("</", "<\\/")
     escaped = (title or "momaslope animation").replace("&", "&amp;").replace("<", "&lt;")
@@ -837,7 +922,11 @@ def write_animation_html(frames: AnimationFrames, model: SlopeModel, path: str |
 
 
 def read_animation_data(path: str | Path) -> dict:
-    """The JSON payload of an animation file, with the base64 arrays decoded (for checks and tools)."""
+    """The JSON payload of an animation file, with the base64 arrays decoded (for checks and tools).
+
+    ``commands`` is the scene's meshcat command stream, decoded (a list of ``set_object``/``set_transform``
+    dicts); ``meshes`` the paths of the URDF visual meshes' objects.
+    """
     text = Path(path).read_text(encoding="utf-8")
     start = text.index('<script type="application/json" id="momaslope-data">')
     start = text.index(">", start) + 1
@@ -854,6 +943,13 @@ def read_animation_data(path: str | Path) -> dict:
                                        decode(node["visible"], "u1").astype(bool)} for node in payload["nodes"]}
     payload["extras"] = {key: decode(value, "<f8") if isinstance(value, str) else value
                          for key, value in payload["extras"].items()}
+    import umsgpack
+    stream, commands, offset = base64.b64decode(payload["commands"]), [], 0
+    while offset < len(stream):
+        size = int.from_bytes(stream[offset:offset + 4], "little")
+        commands.append(umsgpack.unpackb(stream[offset + 4:offset + 4 + size]))
+        offset += 4 + size
+    payload["commands"] = commands
     return payload
 
 
@@ -870,18 +966,43 @@ def _apply(transform: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ transform[:3, :3].T + transform[:3, 3]
 
 
+def _mesh_hulls(parts) -> list:
+    """(node, hull vertices (V, 3) in the node's frame, triangles (F, 3)) of each drawable mesh part."""
+    from scipy.spatial import ConvexHull, QhullError
+    from .meshes import read_mesh_vertices
+    hulls, cache = [], {}
+    for part in parts:
+        if part.file not in cache:
+            cache[part.file] = read_mesh_vertices(part.file)
+        points = _apply(part.transform, cache[part.file])
+        if len(points) < 4:
+            continue
+        try:
+            hull = ConvexHull(points)
+        except QhullError:  # flat or degenerate: nothing with a volume to draw
+            continue
+        used = np.unique(hull.simplices)
+        remap = np.full(len(points), -1)
+        remap[used] = np.arange(used.size)
+        hulls.append((part.node, points[used], remap[hull.simplices]))
+    return hulls
+
+
 def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *, fps: float = 30.0,
-                 title: str = "", dpi: int = 100) -> Path:
+                 title: str = "", dpi: int = 100, meshes: bool = True) -> Path:
     """Draw the scene of ``frames`` with Matplotlib into an MP4 (ffmpeg of ``imageio-ffmpeg``) or a GIF.
 
-    The format follows the suffix of ``path`` (``.mp4`` or ``.gif``); ``fps`` frames per second.
+    The format follows the suffix of ``path`` (``.mp4`` or ``.gif``); ``fps`` frames per second. With
+    ``meshes``, a URDF arm's visual meshes are drawn as their convex hulls (one shaded triangle collection,
+    depth-sorted by Matplotlib): its 3-D axes cannot draw the full meshes' 10⁵ triangles per frame.
     """
     import matplotlib
     from matplotlib import animation as mpl_animation
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     path = Path(path)
-    geometry = robot_geometry(model.robot)
+    geometry = robot_geometry(model.robot, meshes=meshes)
+    hulls = _mesh_hulls(geometry.meshes)
     figure = Figure(figsize=(9.6, 5.4), dpi=dpi)
     axes = figure.add_axes([0, 0, 1, 1], projection="3d", computed_zorder=False)  # drawn in this order
     x0, x1, y0, y1 = _slope_extent(frames, model, margin=0.25)
@@ -905,6 +1026,12 @@ def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *
     caster, = axes.plot([], [], [], "o", color="#333333", markersize=6, zorder=2)
     links = [axes.plot([], [], [], color="#3b7ddd", linewidth=6, solid_capstyle="round", zorder=7)[0]
              for _ in range(model.n_joints)]
+    hull_collection = None
+    if hulls:
+        hull_collection = Poly3DCollection([np.zeros((3, 3))], edgecolor="none", zorder=7)
+        axes.add_collection3d(hull_collection)
+        light = np.array([-0.4, -0.8, 0.6]) / np.linalg.norm([-0.4, -0.8, 0.6])
+        hull_rgb = np.array([[0.29, 0.31, 0.35], [0.42, 0.45, 0.50]])
     tip, = axes.plot([], [], [], "o", color="#e8590c", markersize=6, zorder=8)
     force, = axes.plot([], [], [], color="#d6336c", linewidth=3, zorder=9)
     normals = [axes.plot([], [], [], color="#5f3dc4", linewidth=2.5, zorder=9)[0] for _ in range(3)]
@@ -938,7 +1065,19 @@ def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *
             spokes[side].set_data_3d(*spoke.T)
         caster.set_data_3d(*_apply(platform, geometry.contacts[2:3] + [0, 0, geometry.caster_radius]).T)
         for i, (segments, line) in enumerate(zip(geometry.link_segments, links)):
-            line.set_data_3d(*_apply(frames.joints[k, i], np.array(segments)).T)
+            if geometry.link_has_segment[i]:
+                line.set_data_3d(*_apply(frames.joints[k, i], np.array(segments)).T)
+        if hull_collection is not None:
+            triangles, shades = [], []
+            for node, points, faces in hulls:
+                placed = _apply(platform if node == 0 else frames.joints[k, node - 1], points)[faces]
+                normal = np.cross(placed[:, 1] - placed[:, 0], placed[:, 2] - placed[:, 0])
+                normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+                brightness = 0.45 + 0.55 * np.abs(normal @ light)
+                triangles.append(placed)
+                shades.append(brightness[:, None] * hull_rgb[node % 2])
+            hull_collection.set_verts(np.concatenate(triangles))
+            hull_collection.set_facecolor(np.clip(np.concatenate(shades), 0.0, 1.0))
         end = frames.end_effector[k, :3, 3]
         tip.set_data_3d([end[0]], [end[1]], [end[2]])
         trace.set_data_3d(*frames.end_effector[:k + 1, :3, 3].T)
@@ -975,12 +1114,13 @@ def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *
 
 # ----------------------------------------------------------------------------------------------- entry
 def animate_run(run_dir: str | Path, out: str | Path | None = None, *, fps: float = 30.0, speed: float = 1.0,
-                fmt: str | None = None) -> Path:
+                fmt: str | None = None, meshes: bool = True) -> Path:
     """Animate the run in ``run_dir`` into ``out`` (default ``run_dir/animation.html``, or ``.mp4``/``.gif``).
 
     ``fmt`` is ``"html"``, ``"mp4"`` or ``"gif"`` (default: from the suffix of ``out``, else html).
     Frames are sampled every ``speed / fps`` simulated seconds: the file plays at ``fps`` frames per
     second of wall time showing ``speed`` simulated seconds per second (the HTML player's initial speed).
+    ``meshes=False`` draws a URDF arm's links as segments instead of its visual meshes.
 
     Raises
     ------
@@ -1014,5 +1154,5 @@ def animate_run(run_dir: str | Path, out: str | Path | None = None, *, fps: floa
     frames = animation_frames(run, fps=fps, speed=speed)
     title = f"{run.name}: {run.model.robot.name} on a {run.model.slope_deg:g}° slope"
     if fmt == "html":
-        return write_animation_html(frames, run.model, out, title=title, speed=speed)
-    return render_video(frames, run.model, out, fps=fps, title=title)
+        return write_animation_html(frames, run.model, out, title=title, speed=speed, meshes=meshes)
+    return render_video(frames, run.model, out, fps=fps, title=title, meshes=meshes)

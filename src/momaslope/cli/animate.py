@@ -10,11 +10,12 @@ from ._common import UserError, cli
 from ._common import console as _console
 
 
-def animate_folder(run_dir: str | Path, out=None, *, fps: float = 30.0, speed: float = 1.0, fmt=None) -> Path:
+def animate_folder(run_dir: str | Path, out=None, *, fps: float = 30.0, speed: float = 1.0, fmt=None,
+                   meshes: bool = True) -> Path:
     """:func:`momaslope.analysis.animation.animate_run` with unwritable outputs turned into one ``--out`` line."""
     from ..analysis.animation import RunFolderError, animate_run
     try:
-        return animate_run(run_dir, out, fps=fps, speed=speed, fmt=fmt)
+        return animate_run(run_dir, out, fps=fps, speed=speed, fmt=fmt, meshes=meshes)
     except RunFolderError:
         raise
     except ValueError as exc:  # format against the suffix of --out
@@ -35,11 +36,13 @@ def animate_folder(run_dir: str | Path, out=None, *, fps: float = 30.0, speed: f
 @click.option("--format", "fmt", type=click.Choice(["html", "mp4", "gif"]), default=None,
               help="html: one self-contained interactive file; mp4/gif: a Matplotlib video "
                    "(default: from the suffix of --out, else html).")
-def animate_command(run_dir: str, out, fps: float, speed: float, fmt) -> None:
+@click.option("--meshes/--no-meshes", default=True, show_default=True,
+              help="Draw a URDF arm's visual meshes (inlined in the HTML); --no-meshes draws its links as segments.")
+def animate_command(run_dir: str, out, fps: float, speed: float, fmt, meshes: bool) -> None:
     """Animate the run in RUN_DIR (a folder written by `momaslope run`): the robot on the slope in 3-D.
 
     The HTML file opens from disk in a browser, offline: play/pause, time slider, speed, orbit and zoom
     with the mouse; ?t=SECONDS in the URL seeks and pauses.
     """
-    path = animate_folder(run_dir, out, fps=fps, speed=speed, fmt=fmt)
+    path = animate_folder(run_dir, out, fps=fps, speed=speed, fmt=fmt, meshes=meshes)
     _console().print(f"wrote {path}")

@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import RobotFileError
 from .description import RigidBody
 
-__all__ = ["ChainJoint", "UrdfArm", "UrdfMeshWarning", "load_urdf_arm", "example_robot_data_dir",
+__all__ = ["ChainJoint", "UrdfArm", "UrdfMesh", "UrdfMeshWarning", "load_urdf_arm", "example_robot_data_dir",
            "resolve_urdf_path", "rpy_matrix"]
 
 _UNSUPPORTED = {"floating": "floating", "planar": "planar", "prismatic": "prismatic"}
@@ -52,14 +52,34 @@ class ChainJoint:
 
 
 @dataclass(frozen=True, eq=False)
+class UrdfMesh:
+    """One ``<visual><geometry><mesh>`` of an arm link, placed on the chain (for the viewer).
+
+    ``link`` is the URDF link, ``filename`` the name as written, ``file`` the resolved path (None if not
+    found). ``joint`` is the index k of the kept joint that moves the link (1 … n; links merged into joint k
+    by a locked joint included), or 0 for a link fixed to ``base_link``. ``placement`` (4×4, m) is the mesh's
+    frame — the link's frame composed with the visual ``<origin>`` — in the chain frame G_k (k ≥ 1) or in the
+    ``base_link`` frame (k = 0); ``scale`` (3,) the mesh's ``scale``, applied in the mesh frame.
+    """
+
+    link: str
+    filename: str
+    file: str | None
+    joint: int
+    placement: np.ndarray
+    scale: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class UrdfArm:
     """An n-DOF serial arm from URDF: ``links`` are :class:`ChainJoint` (kept joints, base to tip).
 
     ``tip`` (4×4) is ``tip_link``'s frame in the last joint's frame; ``mount_rotation`` (3×3) the rotation of
     ``base_link`` in the mount frame (frame m translated by (l_G, 0, h_m)); ``locked`` the locked joints and
     their angles (rad); ``base_body`` the mass fixed to ``base_link`` (its own and its fixed descendants',
-    plus any ancestors'), in the ``base_link`` frame, carried by the platform (mass may be 0); ``meshes`` (link name, mesh file, 4×4 visual origin in the link frame, scale) for the
-    viewer, only those found.
+    plus any ancestors'), in the ``base_link`` frame, carried by the platform (mass may be 0); ``meshes`` the
+    :class:`UrdfMesh` of every visual mesh of ``base_link`` and its descendants (missing files with
+    ``file=None``), for the viewer.
     """
 
     links: tuple[ChainJoint, ...]
@@ -277,7 +297,7 @@ def load_urdf_arm(urdf: str, *, robot_file: str, folder: Path | None = None, bas
         if name not in kept:
             raise RobotFileError(f"robot file {robot_file}: field 'arm.torque_limits_nm' names {name!r}, not a "
                                  f"kept joint (allowed: {', '.join(kept)})")
-    meshes = _meshes(root, subtree, path.parent, dirs, where)
+    visuals = _visual_meshes(root, subtree, path.parent, dirs, where)
 
     try:
         full = pin.buildModelFromUrdf(str(path))
@@ -318,6 +338,7 @@ def load_urdf_arm(urdf: str, *, robot_file: str, folder: Path | None = None, bas
     base_inverse = world_base.inverse()
     chain = []
     previous = np.eye(3)
+    rotations = [np.eye(3)]  # R_k of every kept joint (G_k = F_k·R_k); index 0: base_link
     effort = np.asarray(reduced.effortLimit, dtype=float)
     for k in range(1, reduced.njoints):
         joint = reduced.joints[k]
@@ -351,6 +372,7 @@ def load_urdf_arm(urdf: str, *, robot_file: str, folder: Path | None = None, bas
                                  f"arm.torque_limits_nm), got {limit!r}")
         chain.append(ChainJoint(name=name, placement=transform, body=body, torque_limit=limit))
         previous = rotation
+        rotations.append(rotation)
     tip_placement = reduced.frames[tip_frame].placement
     tip = np.eye(4)
     tip[:3, :3] = previous.T @ tip_placement.rotation
@@ -358,6 +380,7 @@ def load_urdf_arm(urdf: str, *, robot_file: str, folder: Path | None = None, bas
     root_body = base_inverse.act(reduced.inertias[0])
     base_body = RigidBody(mass=float(root_body.mass), com=np.asarray(root_body.lever, dtype=float),
                           inertia=np.asarray(root_body.inertia, dtype=float))
+    meshes = _place_meshes(visuals, reduced, data, base_inverse, rotations)
     arm = UrdfArm(links=tuple(chain), tip=tip, mount_rotation=rpy_matrix(np.radians(mount_rpy_deg)),
                   urdf=str(path), base_link=base_link, tip_link=tip_link,
                   locked={name: math.radians(float(locked_deg.get(name, 0.0)))
@@ -366,8 +389,9 @@ def load_urdf_arm(urdf: str, *, robot_file: str, folder: Path | None = None, bas
     return arm
 
 
-def _meshes(root, subtree, urdf_dir: Path, dirs, where: str) -> tuple:
-    """(link, file, origin 4×4, scale) of the visual meshes of the arm's links; warns for missing files."""
+def _visual_meshes(root, subtree, urdf_dir: Path, dirs, where: str) -> list:
+    """(link, filename, file or None, origin 4×4, scale) of the visual meshes of the arm's links; warns for
+    missing files."""
     found = []
     links = {link.get("name"): link for link in root.findall("link")}
     for name in subtree:
@@ -379,12 +403,32 @@ def _meshes(root, subtree, urdf_dir: Path, dirs, where: str) -> tuple:
             file = resolve_urdf_path(filename, urdf_dir, dirs)
             if file is None:
                 warnings.warn(f"{where}: link '{name}' <visual><mesh> {filename!r} not found; the inertias are "
-                              f"kept, the mesh is not drawn", UrdfMeshWarning, stacklevel=3)
-                continue
+                              f"kept, the link is drawn as a segment", UrdfMeshWarning, stacklevel=3)
             origin = visual.find("origin")
             transform = np.eye(4)
-            transform[:3, :3] = rpy_matrix(_vector(origin, "rpy", "0 0 0", where))
-            transform[:3, 3] = _vector(origin, "xyz", "0 0 0", where)
-            scale = _vector(mesh, "scale", "1 1 1", where)
-            found.append((name, str(file), transform, scale))
-    return tuple(found)
+            transform[:3, :3] = rpy_matrix(_vector(origin, "rpy", "0 0 0", f"{where}: link '{name}' <visual>"
+                                                   f"<origin>"))
+            transform[:3, 3] = _vector(origin, "xyz", "0 0 0", f"{where}: link '{name}' <visual><origin>")
+            scale = _vector(mesh, "scale", "1 1 1", f"{where}: link '{name}' <visual><mesh>")
+            found.append((name, filename, None if file is None else str(file), transform, scale))
+    return found
+
+
+def _place_meshes(visuals, reduced, data, base_inverse, rotations) -> tuple:
+    """:class:`UrdfMesh` of each visual: the link's frame in the reduced model (locked joints merged) moved
+    into the chain frame G_k = F_k·R_k of its joint k (or into base_link's frame for k = 0)."""
+    import pinocchio as pin
+    placed = []
+    for link, filename, file, origin, scale in visuals:
+        frame_id = reduced.getFrameId(link, pin.FrameType.BODY)
+        frame = reduced.frames[frame_id]
+        joint = int(frame.parentJoint)
+        if joint == 0:  # fixed to base_link: its placement in the base_link frame
+            link_frame = (base_inverse * data.oMf[frame_id]).homogeneous
+        else:  # frame.placement is in the URDF joint frame F_k; in G_k it is R_kᵀ·placement
+            link_frame = np.eye(4)
+            link_frame[:3, :3] = rotations[joint].T @ frame.placement.rotation
+            link_frame[:3, 3] = rotations[joint].T @ frame.placement.translation
+        placed.append(UrdfMesh(link=link, filename=filename, file=file, joint=joint,
+                               placement=link_frame @ origin, scale=np.asarray(scale, dtype=float)))
+    return tuple(placed)
