@@ -33,15 +33,17 @@ def _rz(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def write_synthetic_run(folder, *, contacts: bool, duration: float = 3.0, step: float = 0.01):
-    """A run folder without a simulation: the platform drives 1.2 m uphill while turning, the arm moves,
-    F_ext = 20 N from t = 1 s; with ``contacts`` the four contact columns (the caster unloads after 1.33 s,
-    the ZMP leaves the triangle after 2 s)."""
+def write_synthetic_run(folder, *, contacts: bool, duration: float = 3.0, step: float = 0.01, scenario="paper",
+                        robot="pioneer3dx-powercube4", joints_offset=(0.0, 0.5, 0.5, 0.0)):
+    """A run folder without a simulation: the platform drives 1.2 m uphill while turning, the arm moves
+    (about ``joints_offset``, rad), F_ext = 20 N from t = 1 s; with ``contacts`` the four contact columns
+    (the caster unloads after 1.33 s, the ZMP leaves the triangle after 2 s)."""
     folder.mkdir(parents=True, exist_ok=True)
-    scenario = load_scenario("paper", overrides=[f"duration_s={duration}", f"slope_deg={SLOPE_DEG}"])
+    scenario = load_scenario(scenario, overrides=[f"duration_s={duration}", f"slope_deg={SLOPE_DEG}",
+                                                  f"robot={robot!r}".replace("'", '"')])
     (folder / "scenario.toml").write_text(scenario_to_toml(scenario))
     (folder / "metrics.json").write_text("{}\n")
-    model = SlopeModel(load_robot("pioneer3dx-powercube4"), SLOPE_DEG)
+    model = SlopeModel(load_robot(robot), SLOPE_DEG)
     r, d = model.robot.platform.wheel_radius, model.robot.platform.track
     t = np.arange(0.0, duration + step / 2, step)
     v, w = 0.4, 0.3
@@ -49,7 +51,8 @@ def write_synthetic_run(folder, *, contacts: bool, duration: float = 3.0, step: 
     x = v / w * np.sin(heading)
     y = v / w * (1 - np.cos(heading))
     phi_r, phi_l = (v * t + w * t * d / 2) / r, (v * t - w * t * d / 2) / r
-    joints = np.column_stack([0.6 * np.sin(t), 0.5 + 0.3 * np.sin(1.3 * t), 0.5 - 0.4 * np.sin(0.7 * t), 2.0 * t])
+    joints = np.column_stack([0.6 * np.sin(t), 0.3 * np.sin(1.3 * t), -0.4 * np.sin(0.7 * t), 2.0 * t])
+    joints += np.asarray(joints_offset, dtype=float)
     zeta = np.column_stack([x, y, heading, phi_l, phi_r, joints])
     names = column_names(model.n_joints)
     pose = np.array([model.pose(row) for row in zeta])

@@ -400,7 +400,7 @@ class _Scene:
     nodes: list  # (path, matrices (K, 4, 4), visible (K,) bool or None)
     extras: dict
     bounds: np.ndarray  # (2, 3) min/max of the interesting region
-    meshes: list  # the paths of the URDF visual meshes' objects
+    meshes: list  # the URDF visual meshes' objects: {"path", "link", "file"}
 
 
 class _Builder:
@@ -591,7 +591,7 @@ def _build_scene(frames: AnimationFrames, model: SlopeModel, *, meshes: bool = T
         path = f"{root}/{node}/mesh_{number}"
         shade = (0x4a5059, 0x6b7380)[part.node % 2]
         build.add(path, mesh_geometry(part.file), _material("lambert", shade), part.transform)
-        mesh_paths.append(path)
+        mesh_paths.append({"path": path, "link": part.link, "file": part.file})
     for index, (points, radius) in enumerate(zip(geometry.link_segments, geometry.link_radius), start=1):
         if not geometry.link_has_segment[index - 1]:
             continue
@@ -875,8 +875,8 @@ _PLAYER = r"""
     var point = new THREE.Vector3(), probe = {};
     root.updateMatrixWorld(true);
     toBase.copy(root.matrixWorld).invert();
-    DATA.meshes.forEach(function (path) {
-      var object = viewer.scene_tree.find(split(path).concat(["<object>"])).object;
+    DATA.meshes.forEach(function (item) {
+      var path = item.path, object = viewer.scene_tree.find(split(path).concat(["<object>"])).object;
       var matrix = new THREE.Matrix4().multiplyMatrices(toBase, object.matrixWorld);
       var position = object.geometry.attributes.position, low = [Infinity, Infinity, Infinity];
       var high = [-Infinity, -Infinity, -Infinity];
@@ -925,7 +925,7 @@ def read_animation_data(path: str | Path) -> dict:
     """The JSON payload of an animation file, with the base64 arrays decoded (for checks and tools).
 
     ``commands`` is the scene's meshcat command stream, decoded (a list of ``set_object``/``set_transform``
-    dicts); ``meshes`` the paths of the URDF visual meshes' objects.
+    dicts); ``meshes`` the URDF visual meshes' objects (``path``, ``link``, ``file``).
     """
     text = Path(path).read_text(encoding="utf-8")
     start = text.index('<script type="application/json" id="momaslope-data">')
