@@ -20,25 +20,27 @@ def chromium() -> str | None:
     return os.environ.get("MOMASLOPE_CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def _command(url: str, profile: str, extra: list[str]) -> list[str]:
+def _command(url: str, profile: str, extra: list[str], budget_ms: int = 3000) -> list[str]:
     executable = chromium()
     if executable is None:
         raise FileNotFoundError("chromium not found (apt-get install chromium, or set MOMASLOPE_CHROMIUM)")
     flags = ["--headless", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--hide-scrollbars",
              "--no-first-run", "--disable-extensions", "--disable-background-networking",
              "--host-resolver-rules=MAP * ~NOTFOUND",  # offline: no name resolves
-             "--enable-logging=stderr", "--v=0", f"--user-data-dir={profile}", "--virtual-time-budget=3000"]
+             "--enable-logging=stderr", "--v=0", f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}"]
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         flags.append("--no-sandbox")
     return [executable, *flags, *extra, url]
 
 
-def start(url: str, *, screenshot: Path | None = None, size=(1000, 700)) -> tuple[subprocess.Popen, str]:
-    """Start Chromium on ``url``: a screenshot into ``screenshot``, or (None) print the DOM on stdout."""
+def start(url: str, *, screenshot: Path | None = None, size=(1000, 700),
+          budget_ms: int = 3000) -> tuple[subprocess.Popen, str]:
+    """Start Chromium on ``url``: a screenshot into ``screenshot``, or (None) print the DOM on stdout, after
+    ``budget_ms`` of virtual time."""
     profile = tempfile.mkdtemp(prefix="momaslope-chromium-")
     extra = [f"--window-size={size[0]},{size[1]}"]
     extra += [f"--screenshot={screenshot}"] if screenshot is not None else ["--dump-dom"]
-    process = subprocess.Popen(_command(url, profile, extra), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    process = subprocess.Popen(_command(url, profile, extra, budget_ms), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True, errors="replace")
     return process, profile
 
@@ -57,7 +59,7 @@ def console_errors(stderr: str) -> list[str]:
     return [line for line in stderr.splitlines() if "CONSOLE" in line and any(key in line for key in CONSOLE_ERRORS)]
 
 
-def screenshot(html: Path, png: Path, *, query: str = "", size=(1000, 700)) -> str:
+def screenshot(html: Path, png: Path, *, query: str = "", size=(1000, 700), budget_ms: int = 3000) -> str:
     """Screenshot of ``html`` (opened from disk, ``query`` appended to its URL) into ``png``; returns stderr."""
-    process, profile = start(Path(html).resolve().as_uri() + query, screenshot=png, size=size)
+    process, profile = start(Path(html).resolve().as_uri() + query, screenshot=png, size=size, budget_ms=budget_ms)
     return finish(process, profile)[1]

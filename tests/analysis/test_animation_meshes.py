@@ -184,7 +184,7 @@ def test_no_meshes_draws_the_segments(kinova, tmp_path):
     assert payload["meshes"] == [] and not [path for path in paths if "/mesh_" in path]
     for index in range(1, 5):
         assert f"/momaslope/robot/link_{index}/segment_0" in paths
-    assert out.stat().st_size < 0.2 * kinova[3].stat().st_size
+    assert out.stat().st_size + 2e6 < kinova[3].stat().st_size  # the meshes, gzip'd: > 2 MB
 
 
 def test_a_missing_or_unreadable_mesh_warns_and_its_link_gets_segments(tmp_path):
@@ -268,9 +268,10 @@ def test_meshes_in_chromium(kinova, tmp_path):
     animate_run(folder, plain, meshes=False)
     query = "?t=0.6"
     shots = {"meshes": (html, query), "hidden": (plain, query + "&robot=0"), "plain": (plain, query)}
-    started = [chromium.start(page.resolve().as_uri() + extra, screenshot=tmp_path / f"{name}.png")
+    budget = 10000  # virtual ms: the gzip'd stream is inflated asynchronously
+    started = [chromium.start(page.resolve().as_uri() + extra, screenshot=tmp_path / f"{name}.png", budget_ms=budget)
                for name, (page, extra) in shots.items()]
-    started.append(chromium.start(html.resolve().as_uri() + query + "&probe=1"))
+    started.append(chromium.start(html.resolve().as_uri() + query + "&probe=1", budget_ms=budget))
     results = [chromium.finish(process, profile) for process, profile in started]
     for _, err in results:
         assert chromium.console_errors(err) == []

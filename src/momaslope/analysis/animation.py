@@ -5,14 +5,15 @@
 with the model's forward kinematics (Pinocchio frame placements of :class:`~momaslope.SlopeModel`,
 eqs. 1–2 of Liu & Li: ᴮT = Ry(−θs)·ˢT) and writes ``animation.html``: meshcat's three.js viewer
 (``meshcat/viewer/dist/main.min.js``, inlined), the scene as meshcat's own msgpack command stream (what
-its static-HTML export embeds, built here without its zmq server), and a small player that sets the
+its static-HTML export embeds, built here without its zmq server; gzip'd when it holds meshes), and a small player that sets the
 bodies' transforms frame by frame. Nothing is fetched at view time. ``render_video`` draws the same
 scene with Matplotlib into an MP4 (ffmpeg from ``imageio-ffmpeg``) or a GIF (Pillow).
 
 What is drawn: the slope (a wedge whose side shows the angle, a grid every 0.25 m on its surface), the
 platform (the body as the box of uniform density with the body's mass and inertia, the two wheels
-turning with φ_L, φ_R, the caster), the arm's links as cylinders along each DH row (d along z_{i−1},
-then a along x_i), the desired end-effector path and the actual trace up to the current time, F_ext as
+turning with φ_L, φ_R, the caster), a URDF arm's visual meshes (the files inlined, each on the chain joint
+that moves its link, see :func:`robot_geometry`), else the arm's links as cylinders along each DH row (d
+along z_{i−1}, then a along x_i) or from joint to joint, the desired end-effector path and the actual trace up to the current time, F_ext as
 an arrow while it acts, and, if the time series has :data:`CONTACT_COLUMNS`, the three normal forces
 as arrows and the support triangle coloured by the ZMP's margin. Geometry comes from the robot file.
 """
@@ -20,6 +21,7 @@ as arrows and the support triangle coloured by the ZMP's margin. Geometry comes 
 from __future__ import annotations
 
 import base64
+import gzip
 import json
 import math
 from dataclasses import dataclass
@@ -681,6 +683,9 @@ def _payload(frames: AnimationFrames, scene: _Scene, *, title: str, speed: float
     import umsgpack
     stream = b"".join(len(packed).to_bytes(4, "little") + packed
                       for packed in (umsgpack.packb(command) for command in scene.commands))
+    packed = bool(scene.meshes)  # the mesh files shrink about 3×; without them the page loads synchronously
+    if packed:
+        stream = gzip.compress(stream, compresslevel=6, mtime=0)
     nodes = []
     for path, matrices, visible in scene.nodes:
         column_major = np.transpose(matrices, (0, 2, 1)).reshape(len(matrices), 16)
@@ -693,7 +698,8 @@ def _payload(frames: AnimationFrames, scene: _Scene, *, title: str, speed: float
             "times": _b64(frames.times, "<f8"), "rows": _b64(frames.rows, "<i4"),
             "position_error_mm": _b64(frames.position_error_mm, "<f8"),
             "end_effector": _b64(frames.end_effector[:, :3, 3], "<f8"),
-            "slope_deg": frames.slope_deg, "speed": speed, "commands": base64.b64encode(stream).decode("ascii"),
+            "slope_deg": frames.slope_deg, "speed": speed,
+            "commands": base64.b64encode(stream).decode("ascii"), "commands_gzip": packed,
             "nodes": nodes, "extras": extras, "contacts": frames.normal_forces is not None, "meshes": scene.meshes,
             "camera": _camera(scene.bounds)}
 
@@ -770,127 +776,142 @@ _PLAYER = r"""
   viewer.set_property(["Axes"], "visible", false);
   viewer.set_property(["Background"], "top_color", [0.96, 0.97, 0.99]);
   viewer.set_property(["Background"], "bottom_color", [0.80, 0.84, 0.89]);
-  var stream = bytes(DATA.commands), view = new DataView(stream.buffer), offset = 0;
-  while (offset < stream.length) {
-    var size = view.getUint32(offset, true);
-    offset += 4;
-    viewer.handle_command_bytearray(stream.subarray(offset, offset + size));
-    offset += size;
-  }
-  function toThree(p) { return [p[0], p[2], -p[1]]; }  // meshcat's scene is Z-up inside a Y-up world
-  var camera = viewer.camera, target = toThree(DATA.camera.target), eye = toThree(DATA.camera.position);
-  camera.fov = 40;
-  camera.position.set(eye[0], eye[1], eye[2]);
-  viewer.controls.target.set(target[0], target[1], target[2]);
-  viewer.controls.update();
-
-  function split(path) { return path.split("/").filter(function (s) { return s.length > 0; }); }
-  var nodes = DATA.nodes.map(function (item) {
-    return { node: viewer.scene_tree.find(split(item.path)), matrices: new Float32Array(bytes(item.matrices).buffer),
-             visible: item.visible === null ? null : bytes(item.visible) };
-  });
-  var count = DATA.count, times = floats(DATA.times), error = floats(DATA.position_error_mm);
-  var force = floats(DATA.extras.force_n);
-  var trace = viewer.scene_tree.find(["momaslope", "paths", "trace", "<object>"]).object.geometry;
-  var perSegment = DATA.extras.trace_indices_per_frame;
-  var support = null, rgb = null, normals = null, margin = null;
-  if (DATA.contacts) {
-    support = viewer.scene_tree.find(["momaslope", "robot", "platform", "support", "<object>"]).object.material;
-    rgb = floats(DATA.extras.support_rgb);
-    normals = floats(DATA.extras.normal_forces_n);
-    margin = floats(DATA.extras.zmp_margin_m);
-  }
-  var legend = [["#e8590c", "end-effector and its trace"], ["#1a9e3f", "desired path"], ["#d6336c", "F_ext"]];
-  if (DATA.contacts) legend.push(["#5f3dc4", "normal forces"], ["#2f9e44", "support triangle (colour: ZMP margin)"]);
-  document.getElementById("legend").innerHTML = legend.map(function (item) {
-    return '<span><i style="background:' + item[0] + '"></i>' + item[1] + "</span>"; }).join("");
-
-  var readout = document.getElementById("readout"), slider = document.getElementById("slider");
-  var button = document.getElementById("play"), speedSelect = document.getElementById("speed");
-  slider.max = String(count - 1);
-  var current = -1;
-  function show(k) {
-    k = Math.max(0, Math.min(count - 1, k));
-    for (var i = 0; i < nodes.length; i++) {
-      var item = nodes[i];
-      item.node.set_transform(item.matrices.subarray(16 * k, 16 * k + 16));
-      if (item.visible !== null) item.node.object.visible = item.visible[k] === 1;
+  function inflate(data) {  // the gzip'd command stream (DecompressionStream: Chrome 80, Firefox 113, Safari 16.4)
+    if (typeof DecompressionStream === "undefined") {
+      throw new Error("this browser cannot decompress the scene (no DecompressionStream): use a current browser");
     }
-    trace.setDrawRange(0, perSegment * k);
-    var lines = "t = " + times[k].toFixed(2) + " s / " + times[count - 1].toFixed(2) + " s   slope " +
-      DATA.slope_deg + "\u00b0\n|e_p| = " + error[k].toFixed(3) + " mm   |F_ext| = " + force[k].toFixed(1) + " N";
+    var stream = new Blob([data]).stream().pipeThrough(new DecompressionStream("gzip"));
+    return new Response(stream).arrayBuffer().then(function (buffer) { return new Uint8Array(buffer); });
+  }
+  function load(stream) {
+    var view = new DataView(stream.buffer, stream.byteOffset, stream.byteLength), offset = 0;
+    while (offset < stream.length) {
+      var size = view.getUint32(offset, true);
+      offset += 4;
+      viewer.handle_command_bytearray(stream.subarray(offset, offset + size));
+      offset += size;
+    }
+    start();
+  }
+  if (DATA.commands_gzip) inflate(bytes(DATA.commands)).then(load);  // with meshes: a few MB, gzip'd
+  else load(bytes(DATA.commands));
+
+  function start() {
+    function toThree(p) { return [p[0], p[2], -p[1]]; }  // meshcat's scene is Z-up inside a Y-up world
+    var camera = viewer.camera, target = toThree(DATA.camera.target), eye = toThree(DATA.camera.position);
+    camera.fov = 40;
+    camera.position.set(eye[0], eye[1], eye[2]);
+    viewer.controls.target.set(target[0], target[1], target[2]);
+    viewer.controls.update();
+
+    function split(path) { return path.split("/").filter(function (s) { return s.length > 0; }); }
+    var nodes = DATA.nodes.map(function (item) {
+      return { node: viewer.scene_tree.find(split(item.path)), matrices: new Float32Array(bytes(item.matrices).buffer),
+               visible: item.visible === null ? null : bytes(item.visible) };
+    });
+    var count = DATA.count, times = floats(DATA.times), error = floats(DATA.position_error_mm);
+    var force = floats(DATA.extras.force_n);
+    var trace = viewer.scene_tree.find(["momaslope", "paths", "trace", "<object>"]).object.geometry;
+    var perSegment = DATA.extras.trace_indices_per_frame;
+    var support = null, rgb = null, normals = null, margin = null;
     if (DATA.contacts) {
-      support.color.setRGB(rgb[3 * k], rgb[3 * k + 1], rgb[3 * k + 2]);
-      lines += "\nN = " + normals[3 * k].toFixed(1) + ", " + normals[3 * k + 1].toFixed(1) + ", " +
-        normals[3 * k + 2].toFixed(1) + " N (left, right, caster)   ZMP margin " +
-        (1000 * margin[k]).toFixed(1) + " mm";
+      support = viewer.scene_tree.find(["momaslope", "robot", "platform", "support", "<object>"]).object.material;
+      rgb = floats(DATA.extras.support_rgb);
+      normals = floats(DATA.extras.normal_forces_n);
+      margin = floats(DATA.extras.zmp_margin_m);
     }
-    readout.textContent = lines;
-    slider.value = String(k);
-    current = k;
-    status.dataset.frame = String(k);
-    viewer.set_dirty();
-  }
-  function frameAt(t) {  // the last frame at or before t
-    var low = 0, high = count - 1;
-    while (low < high) { var mid = (low + high + 1) >> 1; if (times[mid] <= t + 1e-9) low = mid; else high = mid - 1; }
-    return low;
-  }
-  var playing = false, simTime = times[0], last = null, speed = DATA.speed;
-  [0.1, 0.25, 0.5, 1, 2, 4].concat([speed]).filter(function (v, i, a) { return a.indexOf(v) === i; })
-    .sort(function (a, b) { return a - b; }).forEach(function (value) {
-      var option = document.createElement("option");
-      option.value = String(value); option.textContent = value + "\u00d7";
-      if (value === speed) option.selected = true;
-      speedSelect.appendChild(option);
-    });
-  function setPlaying(on) {
-    playing = on; last = null;
-    button.innerHTML = on ? "&#10074;&#10074;" : "&#9654;";
-    if (on && current >= count - 1) { simTime = times[0]; show(0); }
-  }
-  button.addEventListener("click", function () { setPlaying(!playing); });
-  document.addEventListener("keydown", function (event) {
-    if (event.code === "Space" && event.target === document.body) { event.preventDefault(); setPlaying(!playing); }
-  });
-  slider.addEventListener("input", function () { setPlaying(false); show(Number(slider.value));
-                                                 simTime = times[current]; });
-  speedSelect.addEventListener("change", function () { speed = Number(speedSelect.value); });
-  function tick(now) {
-    requestAnimationFrame(tick);
-    if (!playing) return;
-    if (last !== null) simTime += (now - last) / 1000 * speed;
-    last = now;
-    if (simTime >= times[count - 1]) { simTime = times[count - 1]; show(count - 1); setPlaying(false); return; }
-    var k = frameAt(simTime);
-    if (k !== current) show(k);
-  }
-  var query = new URLSearchParams(window.location.search);
-  if (query.has("speed")) { speed = Number(query.get("speed")); }
-  if (query.get("robot") === "0") viewer.scene_tree.find(["momaslope", "robot"]).object.visible = false;
-  if (query.has("t")) { simTime = Number(query.get("t")); show(frameAt(simTime)); setPlaying(false); }
-  else { show(0); setPlaying(query.get("play") !== "0"); }
-  if (query.get("probe") === "1") {  // for checks: each mesh's vertex bounds in frame B (Z up), as three.js placed them
-    var THREE = MeshCat.THREE, root = viewer.scene_tree.object, toBase = new THREE.Matrix4();
-    var point = new THREE.Vector3(), probe = {};
-    root.updateMatrixWorld(true);
-    toBase.copy(root.matrixWorld).invert();
-    DATA.meshes.forEach(function (item) {
-      var path = item.path, object = viewer.scene_tree.find(split(path).concat(["<object>"])).object;
-      var matrix = new THREE.Matrix4().multiplyMatrices(toBase, object.matrixWorld);
-      var position = object.geometry.attributes.position, low = [Infinity, Infinity, Infinity];
-      var high = [-Infinity, -Infinity, -Infinity];
-      for (var i = 0; i < position.count; i++) {
-        point.fromBufferAttribute(position, i).applyMatrix4(matrix);
-        var xyz = [point.x, point.y, point.z];
-        for (var a = 0; a < 3; a++) { low[a] = Math.min(low[a], xyz[a]); high[a] = Math.max(high[a], xyz[a]); }
+    var legend = [["#e8590c", "end-effector and its trace"], ["#1a9e3f", "desired path"], ["#d6336c", "F_ext"]];
+    if (DATA.contacts) legend.push(["#5f3dc4", "normal forces"], ["#2f9e44", "support triangle (colour: ZMP margin)"]);
+    document.getElementById("legend").innerHTML = legend.map(function (item) {
+      return '<span><i style="background:' + item[0] + '"></i>' + item[1] + "</span>"; }).join("");
+
+    var readout = document.getElementById("readout"), slider = document.getElementById("slider");
+    var button = document.getElementById("play"), speedSelect = document.getElementById("speed");
+    slider.max = String(count - 1);
+    var current = -1;
+    function show(k) {
+      k = Math.max(0, Math.min(count - 1, k));
+      for (var i = 0; i < nodes.length; i++) {
+        var item = nodes[i];
+        item.node.set_transform(item.matrices.subarray(16 * k, 16 * k + 16));
+        if (item.visible !== null) item.node.object.visible = item.visible[k] === 1;
       }
-      probe[path] = { low: low, high: high, count: position.count, matrix: Array.from(matrix.elements) };
+      trace.setDrawRange(0, perSegment * k);
+      var lines = "t = " + times[k].toFixed(2) + " s / " + times[count - 1].toFixed(2) + " s   slope " +
+        DATA.slope_deg + "\u00b0\n|e_p| = " + error[k].toFixed(3) + " mm   |F_ext| = " + force[k].toFixed(1) + " N";
+      if (DATA.contacts) {
+        support.color.setRGB(rgb[3 * k], rgb[3 * k + 1], rgb[3 * k + 2]);
+        lines += "\nN = " + normals[3 * k].toFixed(1) + ", " + normals[3 * k + 1].toFixed(1) + ", " +
+          normals[3 * k + 2].toFixed(1) + " N (left, right, caster)   ZMP margin " +
+          (1000 * margin[k]).toFixed(1) + " mm";
+      }
+      readout.textContent = lines;
+      slider.value = String(k);
+      current = k;
+      status.dataset.frame = String(k);
+      viewer.set_dirty();
+    }
+    function frameAt(t) {  // the last frame at or before t
+      var low = 0, high = count - 1;
+      while (low < high) { var mid = (low + high + 1) >> 1; if (times[mid] <= t + 1e-9) low = mid; else high = mid - 1; }
+      return low;
+    }
+    var playing = false, simTime = times[0], last = null, speed = DATA.speed;
+    [0.1, 0.25, 0.5, 1, 2, 4].concat([speed]).filter(function (v, i, a) { return a.indexOf(v) === i; })
+      .sort(function (a, b) { return a - b; }).forEach(function (value) {
+        var option = document.createElement("option");
+        option.value = String(value); option.textContent = value + "\u00d7";
+        if (value === speed) option.selected = true;
+        speedSelect.appendChild(option);
+      });
+    function setPlaying(on) {
+      playing = on; last = null;
+      button.innerHTML = on ? "&#10074;&#10074;" : "&#9654;";
+      if (on && current >= count - 1) { simTime = times[0]; show(0); }
+    }
+    button.addEventListener("click", function () { setPlaying(!playing); });
+    document.addEventListener("keydown", function (event) {
+      if (event.code === "Space" && event.target === document.body) { event.preventDefault(); setPlaying(!playing); }
     });
-    document.getElementById("probe").textContent = JSON.stringify(probe);
+    slider.addEventListener("input", function () { setPlaying(false); show(Number(slider.value));
+                                                   simTime = times[current]; });
+    speedSelect.addEventListener("change", function () { speed = Number(speedSelect.value); });
+    function tick(now) {
+      requestAnimationFrame(tick);
+      if (!playing) return;
+      if (last !== null) simTime += (now - last) / 1000 * speed;
+      last = now;
+      if (simTime >= times[count - 1]) { simTime = times[count - 1]; show(count - 1); setPlaying(false); return; }
+      var k = frameAt(simTime);
+      if (k !== current) show(k);
+    }
+    var query = new URLSearchParams(window.location.search);
+    if (query.has("speed")) { speed = Number(query.get("speed")); }
+    if (query.get("robot") === "0") viewer.scene_tree.find(["momaslope", "robot"]).object.visible = false;
+    if (query.has("t")) { simTime = Number(query.get("t")); show(frameAt(simTime)); setPlaying(false); }
+    else { show(0); setPlaying(query.get("play") !== "0"); }
+    if (query.get("probe") === "1") {  // for checks: each mesh's vertex bounds in frame B (Z up), as three.js placed them
+      var THREE = MeshCat.THREE, root = viewer.scene_tree.object, toBase = new THREE.Matrix4();
+      var point = new THREE.Vector3(), probe = {};
+      root.updateMatrixWorld(true);
+      toBase.copy(root.matrixWorld).invert();
+      DATA.meshes.forEach(function (item) {
+        var path = item.path, object = viewer.scene_tree.find(split(path).concat(["<object>"])).object;
+        var matrix = new THREE.Matrix4().multiplyMatrices(toBase, object.matrixWorld);
+        var position = object.geometry.attributes.position, low = [Infinity, Infinity, Infinity];
+        var high = [-Infinity, -Infinity, -Infinity];
+        for (var i = 0; i < position.count; i++) {
+          point.fromBufferAttribute(position, i).applyMatrix4(matrix);
+          var xyz = [point.x, point.y, point.z];
+          for (var a = 0; a < 3; a++) { low[a] = Math.min(low[a], xyz[a]); high[a] = Math.max(high[a], xyz[a]); }
+        }
+        probe[path] = { low: low, high: high, count: position.count, matrix: Array.from(matrix.elements) };
+      });
+      document.getElementById("probe").textContent = JSON.stringify(probe);
+    }
+    requestAnimationFrame(tick);
+    if (status.className !== "error") status.textContent = "ready: " + count + " frames";
   }
-  requestAnimationFrame(tick);
-  if (status.className !== "error") status.textContent = "ready: " + count + " frames";
 })();
 """
 
@@ -899,7 +920,8 @@ def write_animation_html(frames: AnimationFrames, model: SlopeModel, path: str |
                          speed: float = 1.0, meshes: bool = True) -> Path:
     """Write the interactive scene of ``frames`` into one self-contained HTML file; return its path.
 
-    The file holds meshcat's viewer bundle, the scene as meshcat commands (msgpack) and, as JSON in
+    The file holds meshcat's viewer bundle, the scene as meshcat commands (msgpack; gzip'd if it holds
+    meshes, inflated by the browser's ``DecompressionStream``) and, as JSON in
     ``<script id="momaslope-data">``, the per-frame transforms (column-major 4×4, float32, frame B)
     and readouts. URL parameters: ``?t=SECONDS`` seeks and pauses, ``?speed=X``, ``?play=0``,
     ``?robot=0`` hides the robot, ``?probe=1`` writes each mesh's bounds in frame B into ``<pre id="probe">``.
@@ -945,6 +967,8 @@ def read_animation_data(path: str | Path) -> dict:
                          for key, value in payload["extras"].items()}
     import umsgpack
     stream, commands, offset = base64.b64decode(payload["commands"]), [], 0
+    if payload.get("commands_gzip"):
+        stream = gzip.decompress(stream)
     while offset < len(stream):
         size = int.from_bytes(stream[offset:offset + 4], "little")
         commands.append(umsgpack.unpackb(stream[offset + 4:offset + 4 + size]))
