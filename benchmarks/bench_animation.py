@@ -1,9 +1,11 @@
 """Time and size of `momaslope animate` on the full 12 s paper run; recorded in benchmarks/results/animation.txt.
 
-Run: `.venv/bin/python benchmarks/bench_animation.py [RUN_DIR] [--screenshot docs/animation.png]`.
-Without RUN_DIR (or if it holds no run) the paper scenario is first run into a temporary folder (about
-15 s, not timed here). Measures the wall time of `animate_run` (read the CSV, forward kinematics at every
-frame, write the HTML) at 30 fps, best and median of 5, the file's size and frame count, and the time of
+Run: `.venv/bin/python benchmarks/bench_animation.py [RUN_DIR] [--screenshot docs/animation.png]`, or
+`... --scenario kinova-slope --at 2 --screenshot docs/animation_kinova.png` (recorded in
+animation_kinova-slope.txt, with the URDF meshes and without them: `meshes=False`, and the time headless
+Chromium takes to open the file and screenshot it). Without RUN_DIR (or if it holds no run) the scenario is
+first run into a temporary folder (about 15 s, not timed here). Measures the wall time of `animate_run`
+(read the CSV, forward kinematics at every frame, write the HTML) at 30 fps, best and median of 5, the file's size and frame count, and the time of
 the MP4 and GIF renderings. With --screenshot, headless Chromium (the browser test's helper,
 tests/analysis/chromium.py) takes the README's picture of the HTML at t = 6 s.
 """
@@ -31,14 +33,16 @@ def main() -> None:
     parser.add_argument("run_dir", nargs="?", default=None)
     parser.add_argument("--screenshot", default=None, help="PNG to write (a screenshot of the HTML at t = 6 s)")
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--scenario", default="paper", help="builtin scenario to run when RUN_DIR holds no run")
+    parser.add_argument("--at", type=float, default=6.0, help="time (s) of the screenshot")
     args = parser.parse_args()
     scratch = Path(tempfile.mkdtemp(prefix="bench-animation-"))
     run_dir = Path(args.run_dir) if args.run_dir else None
     if run_dir is None or not (run_dir / "timeseries.csv").is_file():
         from momaslope.analysis.report import run_to_folder
         from momaslope.sim.scenario import load_scenario
-        run_dir = scratch / "paper"
-        run_to_folder(load_scenario("paper"), run_dir, figures=False)
+        run_dir = scratch / args.scenario
+        run_to_folder(load_scenario(args.scenario), run_dir, figures=False)
     html = scratch / "animation.html"
     times = []
     for _ in range(args.repeat):
@@ -60,6 +64,30 @@ def main() -> None:
         start = time.perf_counter()
         path = animate_run(run_dir, scratch / f"animation.{fmt}", fps=30)
         videos[fmt] = (time.perf_counter() - start, path.stat().st_size / 1e6)
+    extra = []
+    if payload["meshes"]:
+        plain = scratch / "plain.html"
+        plain_times = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            animate_run(run_dir, plain, fps=30, meshes=False)
+            plain_times.append(time.perf_counter() - start)
+        from tests.analysis import chromium
+        opened = {}
+        for name, page in (("meshes", html), ("segments", plain)):
+            start = time.perf_counter()
+            chromium.screenshot(page, scratch / f"{name}.png", query=f"?t={args.at}", budget_ms=10000)
+            opened[name] = time.perf_counter() - start
+        start = time.perf_counter()
+        plain_video = animate_run(run_dir, scratch / "plain.mp4", fps=30, meshes=False)
+        plain_video_s = time.perf_counter() - start
+        extra = [f"{'URDF visual meshes drawn (files inlined)':60s} {len(payload['meshes'])}",
+                 f"{'--format mp4, meshes=False, wall / size':60s} {plain_video_s:.1f} s / "
+                 f"{plain_video.stat().st_size / 1e6:.2f} MB",
+                 f"{'animate_run, meshes=False (segments), median':60s} {statistics.median(plain_times):.3f} s",
+                 f"{'animation.html size, meshes=False':60s} {plain.stat().st_size / 1e6:.2f} MB",
+                 f"{'headless Chromium: open + screenshot, meshes / segments':60s} {opened['meshes']:.1f} s / "
+                 f"{opened['segments']:.1f} s"]
     lines = [header("benchmarks/bench_animation.py"), "",
              f"run: {run_dir.name}, {payload['times'][-1] - payload['times'][0]:.2f} s simulated, "
              f"{rows} rows in timeseries.csv", "",
@@ -72,16 +100,17 @@ def main() -> None:
              f"{'--format mp4 (Matplotlib + ffmpeg), wall / size':60s} {videos['mp4'][0]:.1f} s / "
              f"{videos['mp4'][1]:.2f} MB",
              f"{'--format gif (Matplotlib + Pillow), wall / size':60s} {videos['gif'][0]:.1f} s / "
-             f"{videos['gif'][1]:.2f} MB"]
-    path = record("animation.txt", "\n".join(lines))
+             f"{videos['gif'][1]:.2f} MB", *extra]
+    path = record("animation.txt" if args.scenario == "paper" else f"animation_{args.scenario}.txt", "\n".join(lines))
     print("\n".join(lines))
     print(f"wrote {path}")
     if args.screenshot:
         from tests.analysis import chromium
         Path(args.screenshot).parent.mkdir(parents=True, exist_ok=True)
         final = animate_run(run_dir, scratch / "shot.html", fps=30)
-        errors = chromium.console_errors(chromium.screenshot(final, Path(args.screenshot).resolve(), query="?t=6",
-                                                             size=(1100, 720)))
+        errors = chromium.console_errors(chromium.screenshot(final, Path(args.screenshot).resolve(),
+                                                             query=f"?t={args.at:g}", size=(1100, 720),
+                                                             budget_ms=10000))
         print(f"wrote {args.screenshot}" + (f" (JavaScript errors: {errors})" if errors else ""))
 
 

@@ -142,7 +142,7 @@ def ur5(tmp_path_factory):
 
 @pytest.mark.parametrize("case", ["kinova", "ur5"])
 def test_every_visual_mesh_sits_on_its_link_frame(case, request):
-    folder, model, columns, html = request.getfixturevalue(case)
+    _, model, columns, html = request.getfixturevalue(case)
     payload = read_animation_data(html)
     robot = model.robot
     visuals = urdf_visuals(robot.arm.urdf)

@@ -5,17 +5,18 @@
 with the model's forward kinematics (Pinocchio frame placements of :class:`~momaslope.SlopeModel`,
 eqs. 1–2 of Liu & Li: ᴮT = Ry(−θs)·ˢT) and writes ``animation.html``: meshcat's three.js viewer
 (``meshcat/viewer/dist/main.min.js``, inlined), the scene as meshcat's own msgpack command stream (what
-its static-HTML export embeds, built here without its zmq server; gzip'd when it holds meshes), and a small player that sets the
-bodies' transforms frame by frame. Nothing is fetched at view time. ``render_video`` draws the same
+its static-HTML export embeds, built here without its zmq server; gzip'd when it holds meshes), and a
+small player that sets the bodies' transforms frame by frame. Nothing is fetched at view time. ``render_video`` draws the same
 scene with Matplotlib into an MP4 (ffmpeg from ``imageio-ffmpeg``) or a GIF (Pillow).
 
 What is drawn: the slope (a wedge whose side shows the angle, a grid every 0.25 m on its surface), the
 platform (the body as the box of uniform density with the body's mass and inertia, the two wheels
 turning with φ_L, φ_R, the caster), a URDF arm's visual meshes (the files inlined, each on the chain joint
 that moves its link, see :func:`robot_geometry`), else the arm's links as cylinders along each DH row (d
-along z_{i−1}, then a along x_i) or from joint to joint, the desired end-effector path and the actual trace up to the current time, F_ext as
-an arrow while it acts, and, if the time series has :data:`CONTACT_COLUMNS`, the three normal forces
-as arrows and the support triangle coloured by the ZMP's margin. Geometry comes from the robot file.
+along z_{i−1}, then a along x_i) or from joint to joint, the desired end-effector path and the actual
+trace up to the current time, F_ext as an arrow while it acts, and, if the time series has
+:data:`CONTACT_COLUMNS`, the three normal forces as arrows and the support triangle coloured by the ZMP's
+margin. Geometry comes from the robot file.
 """
 
 from __future__ import annotations
@@ -890,7 +891,7 @@ _PLAYER = r"""
     if (query.get("robot") === "0") viewer.scene_tree.find(["momaslope", "robot"]).object.visible = false;
     if (query.has("t")) { simTime = Number(query.get("t")); show(frameAt(simTime)); setPlaying(false); }
     else { show(0); setPlaying(query.get("play") !== "0"); }
-    if (query.get("probe") === "1") {  // for checks: each mesh's vertex bounds in frame B (Z up), as three.js placed them
+    if (query.get("probe") === "1") {  // for checks: each mesh's vertex bounds in frame B (Z up), as placed
       var THREE = MeshCat.THREE, root = viewer.scene_tree.object, toBase = new THREE.Matrix4();
       var point = new THREE.Vector3(), probe = {};
       root.updateMatrixWorld(true);
