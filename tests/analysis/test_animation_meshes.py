@@ -296,3 +296,87 @@ def test_meshes_in_chromium(kinova, tmp_path):
     blue = {name: int((_link_blue(image[name]) & robot[name]).sum()) for name in robot}
     assert grey["meshes"] > 3000 and grey["meshes"] > 3 * grey["plain"], grey
     assert blue["meshes"] < 50 and blue["plain"] > 1000, blue
+
+
+# ------------------------------------------------------------------------- STL and OBJ, scale, origin
+TETRAHEDRON = np.array([[0.0, 0.0, 0.0], [0.08, 0.0, 0.0], [0.0, 0.05, 0.0], [0.0, 0.0, 0.12]])
+FACES = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+
+
+def _write_meshes(folder: Path) -> None:
+    triangles = TETRAHEDRON[FACES]
+    records = np.zeros(len(FACES), dtype=np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")]))
+    records["v"] = triangles
+    (folder / "binary.stl").write_bytes(b"\0" * 80 + len(FACES).to_bytes(4, "little") + records.tobytes())
+    ascii_lines = ["solid t"] + [line for tri in triangles for line in (
+        "facet normal 0 0 0", "outer loop", *(f"vertex {x:.9g} {y:.9g} {z:.9g}" for x, y, z in tri), "endloop",
+        "endfacet")] + ["endsolid t"]
+    (folder / "ascii.stl").write_text("\n".join(ascii_lines) + "\n")
+    (folder / "shape.obj").write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in TETRAHEDRON)
+                                      + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in FACES))
+
+
+def _small_urdf(folder: Path) -> Path:
+    """Four revolute joints about x, y, z, y; visuals: OBJ on the base, binary STL (scaled, rotated
+    origin), ASCII STL, a second OBJ."""
+    inertial = ('<inertial><mass value="0.5"/><origin xyz="0 0 0.05"/>'
+                '<inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>')
+    visuals = {"base": ('shape.obj', "0 0 0", "0 0 0", "1 1 1"),
+               "l1": ("binary.stl", "0.02 0 0.01", "0.3 -0.2 0.5", "2 1 0.5"),
+               "l2": ("ascii.stl", "0 0.03 0", "0 1.2 0", "1 1 1"),
+               "l3": ("shape.obj", "0 0 0.04", "-0.4 0 0.9", "1.5 1.5 1.5"),
+               "l4": ("binary.stl", "0 0 0", "0 0 0", "1 1 1")}
+    links = "".join(f'<link name="{name}">{inertial}<visual><origin xyz="{xyz}" rpy="{rpy}"/><geometry>'
+                    f'<mesh filename="{file}" scale="{scale}"/></geometry></visual></link>'
+                    for name, (file, xyz, rpy, scale) in visuals.items())
+    axes = ["1 0 0", "0 1 0", "0 0 1", "0 1 0"]
+    names = list(visuals)
+    joints = "".join(f'<joint name="j{k + 1}" type="revolute"><parent link="{names[k]}"/>'
+                     f'<child link="{names[k + 1]}"/><origin xyz="0.01 0.02 0.15" rpy="0.1 0.2 -0.3"/>'
+                     f'<axis xyz="{axes[k]}"/><limit effort="20" lower="-6" upper="6" velocity="2"/></joint>'
+                     for k in range(4))
+    path = folder / "small.urdf"
+    path.write_text(f'<robot name="small">{links}{joints}</robot>')
+    return path
+
+
+def test_stl_and_obj_meshes_in_chromium(tmp_path):
+    """Binary and ASCII STL and OBJ files with scales and rotated origins on joints about x, y, z: the
+    vertices in the page (three.js's STLLoader, OBJLoader2) where the URDF's kinematics puts them."""
+    if chromium.chromium() is None:
+        pytest.fail("chromium is required for this test (apt-get install chromium; .ci/run installs it)")
+    import tomli_w
+    from momaslope.analysis.meshes import read_mesh_vertices
+    _write_meshes(tmp_path)
+    urdf = _small_urdf(tmp_path)
+    for name in ("binary.stl", "ascii.stl", "shape.obj"):
+        points = read_mesh_vertices(tmp_path / name)
+        assert {tuple(p) for p in np.round(points, 6)} == {tuple(p) for p in np.round(TETRAHEDRON, 6)}, name
+    document = tomllib.loads((Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova.toml")
+                             .read_text())
+    document["name"] = "small"
+    document["arm"] = {"urdf": str(urdf), "base_link": "base", "tip_link": "l4"}
+    robot_file = tmp_path / "small.toml"
+    robot_file.write_text(tomli_w.dumps(document))
+    folder, model, columns = write_synthetic_run(tmp_path / "run", contacts=False, duration=1.0,
+                                                 scenario="kinova-slope", robot=str(robot_file))
+    html = animate_run(folder)
+    payload = read_animation_data(html)
+    assert [item["link"] for item in payload["meshes"]] == ["base", "l1", "l2", "l3", "l4"]
+    formats = [command["object"]["geometries"][0]["format"] for command in payload["commands"]
+               if command["type"] == "set_object" and "/mesh_" in command["path"]]
+    assert formats == ["obj", "stl", "stl", "obj", "stl"]
+    process, profile = chromium.start(html.resolve().as_uri() + "?t=0.7&probe=1", budget_ms=10000)
+    dom, err = chromium.finish(process, profile)
+    assert chromium.console_errors(err) == []
+    probe = __import__("json").loads(re.search(r'<pre id="probe"[^>]*>([^<]*)</pre>', dom).group(1)
+                                     .replace("&quot;", '"'))
+    k = int(np.flatnonzero(payload["times"] <= 0.7 + 1e-9)[-1])
+    expected = expected_mesh_world(payload, model.robot, columns, k)
+    for item in payload["meshes"]:
+        world = expected[item["path"]]
+        placed = TETRAHEDRON @ world[:3, :3].T + world[:3, 3]
+        found = probe[item["path"]]
+        assert found["count"] in (4, 12), item  # OBJ may share the 4 vertices, STL has 3 per face
+        np.testing.assert_allclose(found["low"], placed.min(axis=0), atol=2e-6, err_msg=item["path"])
+        np.testing.assert_allclose(found["high"], placed.max(axis=0), atol=2e-6, err_msg=item["path"])
