@@ -6,8 +6,9 @@ with the model's forward kinematics (Pinocchio frame placements of :class:`~moma
 eqs. 1–2 of Liu & Li: ᴮT = Ry(−θs)·ˢT) and writes ``animation.html``: meshcat's three.js viewer
 (``meshcat/viewer/dist/main.min.js``, inlined), the scene as meshcat's own msgpack command stream (what
 its static-HTML export embeds, built here without its zmq server; gzip'd when it holds meshes), and a
-small player that sets the bodies' transforms frame by frame. Nothing is fetched at view time. ``render_video`` draws the same
-scene with Matplotlib into an MP4 (ffmpeg from ``imageio-ffmpeg``) or a GIF (Pillow).
+small player that sets the bodies' transforms frame by frame. Nothing is fetched at view time.
+``render_video`` draws the same scene with Matplotlib into an MP4 (ffmpeg from ``imageio-ffmpeg``) or a
+GIF (Pillow).
 
 What is drawn: the slope (a wedge whose side shows the angle, a grid every 0.25 m on its surface), the
 platform (the body as the box of uniform density with the body's mass and inertia, the two wheels
@@ -35,8 +36,8 @@ from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from ..robot.description import RobotDescription
 
-__all__ = ["RunFolderError", "RunData", "RobotGeometry", "MeshPart", "AnimationFrames", "CONTACT_COLUMNS", "ANIMATION",
-           "load_run", "robot_geometry", "sample_rows", "animation_frames", "write_animation_html",
+__all__ = ["RunFolderError", "RunData", "RobotGeometry", "MeshPart", "AnimationFrames", "CONTACT_COLUMNS",
+           "ANIMATION", "load_run", "robot_geometry", "sample_rows", "animation_frames", "write_animation_html",
            "render_video", "animate_run", "margin_colour", "read_animation_data"]
 
 ANIMATION = "animation.html"
@@ -184,6 +185,7 @@ def _mesh_parts(robot: RobotDescription) -> tuple[tuple, tuple[bool, ...]]:
     A missing file (warned when the robot was loaded) or a format the viewer cannot read leaves the link's
     segments drawn.
     """
+    import os
     import warnings
     from ..robot.urdf import UrdfMeshWarning
     from .meshes import MESH_FORMATS, mesh_format
@@ -194,11 +196,12 @@ def _mesh_parts(robot: RobotDescription) -> tuple[tuple, tuple[bool, ...]]:
     mount[:3, 3] = (platform.mount_forward, 0.0, platform.mount_height)
     parts = []
     for mesh in arm.meshes:
-        readable = mesh.file is not None and mesh_format(mesh.file) is not None
+        readable = mesh.file is not None and mesh_format(mesh.file) is not None and os.access(mesh.file, os.R_OK)
         if mesh.file is not None and not readable:
-            warnings.warn(f"urdf {arm.urdf}: link '{mesh.link}' <visual><mesh> {mesh.filename!r}: the viewer draws "
-                          f"{', '.join(MESH_FORMATS)} files only; the link is drawn as a segment",
-                          UrdfMeshWarning, stacklevel=3)
+            reason = (f"the viewer draws {', '.join(MESH_FORMATS)} files only" if mesh_format(mesh.file) is None
+                      else "cannot be read")
+            warnings.warn(f"urdf {arm.urdf}: link '{mesh.link}' <visual><mesh> {mesh.filename!r}: {reason}; the "
+                          f"link is drawn as a segment", UrdfMeshWarning, stacklevel=3)
         if not readable:
             if mesh.joint > 0:
                 drawn[mesh.joint - 1] = None
