@@ -1,5 +1,5 @@
-"""The builtin URDF robot end to end: `check-model pioneer3dx-kinova` with the independent URDF check, and a
-short `run kinova-slope` through the compiled loop."""
+"""The builtin URDF robots end to end: `check-model pioneer3dx-kinova` (six joints) with the independent URDF
+check, and a short `run kinova-slope` (pioneer3dx-kinova4, four joints kept) through the compiled loop."""
 
 import json
 
@@ -10,7 +10,7 @@ def test_check_model_runs_the_independent_urdf_check(capsys):
     assert main(["check-model", "pioneer3dx-kinova", "--slope", "10"]) == 0
     printed = capsys.readouterr().out
     assert "MuJoCo URDF import: mj_fullM = M" in printed and "tip_link pose" in printed
-    assert "all 18 checks passed" in printed
+    assert "n = 6" in printed and "all 16 checks passed" in printed   # n + 2 = 8 > 6: no Remark 1 rows
 
 
 def test_run_kinova_slope_short(tmp_path, capsys):

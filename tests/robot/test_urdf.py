@@ -76,9 +76,9 @@ def _xml_tip(urdf, base_link, tip_link, angles: dict) -> np.ndarray:
     return transform
 
 
-@pytest.mark.parametrize("case", ["kinova", "ur5"])
+@pytest.mark.parametrize("case", ["kinova", "kinova4", "ur5"])
 def test_tip_pose_matches_an_xml_reading_of_the_urdf(case):
-    robot = load_robot("pioneer3dx-kinova") if case == "kinova" else robot_from_dict(_ur5_document())
+    robot = load_robot(f"pioneer3dx-{case}") if case.startswith("kinova") else robot_from_dict(_ur5_document())
     model = SlopeModel(robot, 20.0)
     arm, platform = robot.arm, robot.platform
     rng = np.random.default_rng(3)
@@ -96,25 +96,27 @@ def test_tip_pose_matches_an_xml_reading_of_the_urdf(case):
         assert np.abs(placement.translation - expected[:3, 3]).max() < 1e-12
 
 
-def test_masses_and_effort_limits_come_from_the_urdf():
-    robot = load_robot("pioneer3dx-kinova")
+@pytest.mark.parametrize("name, kept", [("pioneer3dx-kinova", (1, 2, 3, 4, 5, 6)),
+                                        ("pioneer3dx-kinova4", (1, 2, 3, 6))])
+def test_masses_and_effort_limits_come_from_the_urdf(name, kept):
+    robot = load_robot(name)
     root = ET.parse(KINOVA).getroot()
     urdf_mass = sum(float(m.get("value")) for m in root.iter("mass"))
     assert robot.total_mass == pytest.approx(9.0 + 2 * 0.5 + urdf_mass, abs=1e-12)
     efforts = {j.get("name"): float(j.find("limit").get("effort")) for j in root.findall("joint")
                if j.find("limit") is not None}
-    assert robot.n_joints == 4
-    names = ["j2s6s200_joint_1", "j2s6s200_joint_2", "j2s6s200_joint_3", "j2s6s200_joint_6"]
+    names = [f"j2s6s200_joint_{k}" for k in kept]
+    assert robot.n_joints == len(kept)
     assert [link.name for link in robot.arm.links] == names
     np.testing.assert_array_equal(robot.torque_limits, [20.0, 20.0] + [efforts[n] for n in names])
     override = robot_from_dict(_ur5_document(torque_limits_nm={"elbow_joint": 7.5}))
     assert override.torque_limits[2 + 2] == 7.5 and override.n_joints == 6
 
 
-@pytest.mark.parametrize("case", ["kinova", "ur5", "ur5-locked"])
+@pytest.mark.parametrize("case", ["kinova", "kinova4", "ur5", "ur5-locked"])
 def test_mujoco_urdf_import_agrees(case):
-    if case == "kinova":
-        robot = load_robot("pioneer3dx-kinova")
+    if case.startswith("kinova"):
+        robot = load_robot(f"pioneer3dx-{case}")
     elif case == "ur5":
         robot = robot_from_dict(_ur5_document())
     else:
@@ -124,9 +126,9 @@ def test_mujoco_urdf_import_agrees(case):
     assert mass < 1e-9 and bias < 1e-9 and pose < 1e-10
 
 
-@pytest.mark.parametrize("case", ["kinova", "ur5"])
+@pytest.mark.parametrize("case", ["kinova", "kinova4", "ur5"])
 def test_compiled_kernels_match_pinocchio(case):
-    robot = load_robot("pioneer3dx-kinova") if case == "kinova" else robot_from_dict(_ur5_document())
+    robot = load_robot(f"pioneer3dx-{case}") if case.startswith("kinova") else robot_from_dict(_ur5_document())
     model = SlopeModel(robot, 30.0)
     compiled = CompiledModel.from_model(model)
     rng = np.random.default_rng(1)
@@ -212,13 +214,13 @@ def test_payload_and_mass_scaling_on_a_urdf_arm():
     from momaslope.model.pinocchio_model import slope_gravity
     from momaslope.robot import scaled_robot, with_payload
     robot = load_robot("pioneer3dx-kinova")
-    zeta = np.random.default_rng(5).uniform(-math.pi, math.pi, 9)
     model = SlopeModel(robot, 20.0)
+    zeta = np.random.default_rng(5).uniform(-math.pi, math.pi, model.n_zeta)
     loaded = SlopeModel(with_payload(robot, 0.7, (0.01, -0.02, 0.05)), 20.0)
     # potential energy gained = −m g·p, p the payload point (tip frame origin + R·c) in S
     placement = model._frame_placement_slope(zeta)
     point = placement.translation + placement.rotation @ np.array([0.01, -0.02, 0.05])
-    gained = loaded.energy(zeta, np.zeros(9))[1] - model.energy(zeta, np.zeros(9))[1]
+    gained = loaded.energy(zeta, np.zeros(model.n_zeta))[1] - model.energy(zeta, np.zeros(model.n_zeta))[1]
     assert gained == pytest.approx(-0.7 * slope_gravity(model.slope) @ point, abs=1e-12)
     doubled = scaled_robot(robot, 2.0)
     assert doubled.total_mass == pytest.approx(2.0 * robot.total_mass, abs=1e-12)

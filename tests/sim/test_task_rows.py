@@ -42,3 +42,20 @@ def test_sampling_limit_matches_the_measured_boundary_of_the_paper_scenario():
     assert 1.5e-5 < limit < 1.7e-5  # README "Stiffness": stable at 1.5e-5 s, diverges at 1.7e-5 s
     with pytest.warns(SamplingWarning, match=r"sampling limit .*1\.6e-05 s"):
         build_run(load_scenario("paper", overrides=SHORT + ["integration.control_period_s=2e-5"]))
+
+
+def test_sampling_limit_with_per_row_gains_is_the_fastest_task_damping_rate():
+    # T_c < 2/λ_max(M̄⁻¹K_P), M̄ from the model's own eq. (9) (SlopeModel.task_space) at the reference's samples
+    setup = build_run(load_scenario("kinova-redundant", overrides=["duration_s=0.2"]))
+    rows, gains = setup.task_indices, np.array([100.0, 100.0, 100.0, 1.0, 1.0, 1.0])
+    rates = []
+    for t in np.linspace(0.0, setup.trajectory.duration_s, 11):
+        zeta = setup.trajectory.joint_state(t)[0]
+        task_mass = setup.plant.task_space(zeta, np.zeros(setup.plant.n_q), task_indices=rows)[0]
+        rates.append(np.linalg.eigvals(np.linalg.solve(task_mass, np.diag(gains))).real.max())
+    limit = sampling_limit_s(setup.plant, setup.trajectory, gains, rows)
+    assert limit == pytest.approx(2.0 / max(rates), rel=1e-6)
+    assert limit > 2.0 * setup.settings.control_period_s   # the scenario's 0.5 ms period, with a margin
+    # one gain of 100 on every row: 2·λ_min(M̄)/100, a hundred times shorter here (the wrist roll)
+    scalar = sampling_limit_s(setup.plant, setup.trajectory, 100.0, rows)
+    assert scalar < limit / 50

@@ -121,9 +121,14 @@ def check_model(model: SlopeModel, *, seed: int = 0, samples: int = 5,
             + model.constraint_force_matrix(zeta) @ model.constraint_forces(zeta, qdot, tau, f_ext)
         worst["lambda"] = max(worst["lambda"], _relative(np.abs(lhs - rhs).max(), np.abs(lhs).max()))
 
-    zeta0 = _configuration(rng, model)
-    drift, residual = _free_motion_drift(model, zeta0, rng.normal(size=model.n_q) * 0.5,
-                                         duration_s=energy_duration_s, dt=5e-4)
+    # RK4's energy error falls as dt⁴ on a correct model, and a wrong model (one not conserving energy)
+    # drifts at any step: light links (the Jaco2's wrist) whip fast in free motion, so the step is halved
+    # (at most twice) until the drift is below the tolerance or the step is at its floor.
+    zeta0, qdot0 = _configuration(rng, model), rng.normal(size=model.n_q) * 0.5
+    for dt in (5e-4, 2.5e-4, 1.25e-4):
+        drift, residual = _free_motion_drift(model, zeta0, qdot0, duration_s=energy_duration_s, dt=dt)
+        if drift <= 1e-6:
+            break
 
     def below(name, value, tolerance, detail=""):
         return CheckResult(name, float(value), tolerance, bool(value <= tolerance), detail)
@@ -147,7 +152,7 @@ def check_model(model: SlopeModel, *, seed: int = 0, samples: int = 5,
     results += [
         below("G = ∂U/∂ζ (central differences), rel.", worst["grav"], 1e-6),
         below("eq. (7) closed by λ, rel. residual", worst["lambda"], 1e-9),
-        below(f"energy drift, τ = 0, {energy_duration_s:g} s RK4, rel.", drift, 1e-6),
+        below(f"energy drift, τ = 0, {energy_duration_s:g} s RK4 ({1e3 * dt:g} ms), rel.", drift, 1e-6),
         below("constraint residual |A·ζ̇| along the run", residual, 1e-12),
     ]
     results += _mujoco_checks(model, seed=seed, samples=samples)

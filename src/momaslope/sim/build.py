@@ -202,10 +202,10 @@ def build_run(scenario: Scenario) -> RunSetup:
     rows = resolve_task_rows(scenario, plant, trajectory)
     _check_null_space(scenario, plant)
     if scenario.integration.mode == "sampled" and scenario.controller.name != "sliding-mode":
-        limit = sampling_limit_s(plant, trajectory, scenario.controller.kp)
+        limit = sampling_limit_s(plant, trajectory, pick_rows(scenario.controller.kp, rows, "controller.kp"), rows)
         if 0 < limit <= scenario.integration.control_period_s:  # (limit ≤ 0: M̄ not positive in floating point)
             warnings.warn(f"integration.control_period_s = {scenario.integration.control_period_s:g} s is above the "
-                          f"sampling limit 2·λ_min(M̄)/K_P = {limit:.3g} s of controller.kp on this robot along the "
+                          f"sampling limit 2/λ_max(M̄⁻¹K_P) = {limit:.3g} s of controller.kp on this robot along the "
                           f"reference: the sampled loop is likely to diverge", SamplingWarning, stacklevel=2)
     rng = np.random.default_rng(scenario.seed)
     noise_options = scenario.disturbances.noise

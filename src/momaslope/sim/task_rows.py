@@ -8,8 +8,9 @@ J_c must be well conditioned along the whole reference, which the 6 × (n + 2) J
 * :func:`best_task_rows` — the rows whose worst cond(J_c) along the reference is smallest (``"auto"``);
 * :func:`resolve_task_rows` — the scenario's rows (or ``"auto"``), refused with one line naming better rows
   when J_c is singular along the reference;
-* :func:`sampling_limit_s` — the sampled controller's stability limit T_c < 2·λ_min(M̄)/K_P along the
-  reference (M̄ = SᵀMS the reduced inertia of eq. 7), as measured for the paper scenario (README "Stiffness").
+* :func:`sampling_limit_s` — the sampled controller's stability limit T_c < 2/λ_max(M̄⁻¹K_P) along the
+  reference (M̄ the task inertia of eq. 9; 2·λ_min(M̄)/K_P for one gain), as measured for the paper scenario
+  (README "Stiffness").
 """
 
 from __future__ import annotations
@@ -128,16 +129,28 @@ def pick_rows(value, rows: np.ndarray, key: str):
                         f"per task coordinate, picked by controller.task_indices), got {len(value)}")
 
 
-def sampling_limit_s(plant, trajectory, kp) -> float:
-    """min over the reference of 2·λ_min(M̄(ζ))/max(K_P) (s): the sampled controller's period limit (nan if M̄
-    is not finite, e.g. for a robot at the edge of the plausibility ranges)."""
-    gain = float(np.max(np.atleast_1d(kp)))
-    smallest = np.inf
+def sampling_limit_s(plant, trajectory, kp, rows=None) -> float:
+    """min over the reference of 2/λ_max(K_P·J_c M_q⁻¹ J_cᵀ) (s): the sampled controller's period limit.
+
+    K_P multiplies γ = ė + Λe in eq. (17), so τ = J_cᵀK_Pγ damps the task at the rates λ(M̄⁻¹K_P), M̄ =
+    (J_c M_q⁻¹ J_cᵀ)⁻¹ the task inertia (eq. 9; M_q = S̄ᵀMS̄ of eq. 7), and a zero-order hold of a rate λ is stable
+    for T_c < 2/λ. For one gain for all rows this is 2·λ_min(M̄)/K_P. ``kp`` : a number or one per row of
+    ``rows`` (the controlled rows of x; None: the first n + 2, at most six). nan if M̄ is not finite (e.g.
+    for a robot at the edge of the plausibility ranges).
+    """
+    rows = np.arange(min(plant.n_q, 6)) if rows is None else np.asarray(rows, dtype=int)
+    gains = np.broadcast_to(np.asarray(kp, dtype=float), (rows.size,))
+    largest = 0.0
     for zeta in _reference_states(trajectory, 11):
         null = plant.null_space(zeta)
         with np.errstate(all="ignore"):
             reduced = null.T @ plant.mass_matrix(zeta) @ null
-        if not np.all(np.isfinite(reduced)):
-            return float("nan")  # no estimate (the run itself will report the numerical failure)
-        smallest = min(smallest, float(np.linalg.eigvalsh(0.5 * (reduced + reduced.T))[0]))
-    return 2.0 * smallest / gain
+            if not np.all(np.isfinite(reduced)):
+                return float("nan")  # no estimate (the run itself will report the numerical failure)
+            jacobian = plant.jacobian(zeta)[rows]
+            inverse_task_mass = jacobian @ np.linalg.solve(0.5 * (reduced + reduced.T), jacobian.T)
+            scaled = np.sqrt(gains)[:, None] * inverse_task_mass * np.sqrt(gains)[None, :]  # symmetric, same λ
+        if not np.all(np.isfinite(scaled)):
+            return float("nan")
+        largest = max(largest, float(np.linalg.eigvalsh(0.5 * (scaled + scaled.T))[-1]))
+    return 2.0 / largest if largest > 0.0 else float("nan")
