@@ -9,6 +9,9 @@ Run (one simulation at a time, a few minutes each in the Python loop):
     python benchmarks/redundant_comparison.py runs/redundant-on runs/redundant-posture runs/redundant-off \
         --figure docs/redundant_margins.png
 
+The same for `kinova-redundant` (README "A redundant Kinova Jaco2 on a slope"): the runs of that scenario
+and `--title`.
+
 Prints a Markdown table of the metrics of each run directory (metrics.json, timeseries.csv) and draws the
 ZMP margin, the worst wheel's friction demand and the force-angle measure over time for all of them.
 """
@@ -52,6 +55,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--figure", type=Path)
+    parser.add_argument("--title", default="steep-redundant: contact margins with and without the self-motion objective")
     args = parser.parse_args()
     loaded = [(path.name, *load(path)) for path in args.runs]
     rows = [(name, summary(metrics, columns)) for name, metrics, columns in loaded]
@@ -77,7 +81,7 @@ def main() -> None:
             axis.axhline(0.0, color="k", linewidth=0.6)
             axis.grid(True, alpha=0.3)
         axes[0].legend(loc="best", fontsize=8)
-        axes[0].set_title("steep-redundant: contact margins with and without the self-motion objective")
+        axes[0].set_title(args.title)
         args.figure.parent.mkdir(parents=True, exist_ok=True)
         figure.savefig(args.figure, dpi=110)
         print(f"wrote {args.figure}")
