@@ -32,7 +32,7 @@ LINK_BLUE = 0x3b7ddd
 @pytest.fixture(scope="module")
 def kinova(tmp_path_factory):
     folder, model, columns = write_synthetic_run(tmp_path_factory.mktemp("mesh") / "kinova", contacts=True,
-                                                 duration=1.0, scenario="kinova-slope", robot="pioneer3dx-kinova",
+                                                 duration=1.0, scenario="kinova-slope", robot="pioneer3dx-kinova4",
                                                  joints_offset=KINOVA_JOINTS)
     html = animate_run(folder, folder / "animation.html")
     return folder, model, columns, html
@@ -122,7 +122,7 @@ def ur5(tmp_path_factory):
     import tomli_w
     from momaslope.robot.urdf import example_robot_data_dir
     folder = tmp_path_factory.mktemp("ur5")
-    document = tomllib.loads((Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova.toml")
+    document = tomllib.loads((Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova4.toml")
                              .read_text())
     document["name"] = "pioneer3dx-ur5"
     document["arm"] = {"urdf": str(example_robot_data_dir() / "example-robot-data/robots/ur_description/urdf/"
@@ -188,7 +188,7 @@ def test_no_meshes_draws_the_segments(kinova, tmp_path):
 
 
 def test_a_missing_or_unreadable_mesh_warns_and_its_link_gets_segments(tmp_path):
-    robot = load_robot("pioneer3dx-kinova")
+    robot = load_robot("pioneer3dx-kinova4")
     text = Path(robot.arm.urdf).read_text()
     meshes = Path(robot.arm.urdf).parent.parent / "meshes"
     text = text.replace("package://example-robot-data/robots/kinova_description/meshes/", f"{meshes}/")
@@ -196,7 +196,7 @@ def test_a_missing_or_unreadable_mesh_warns_and_its_link_gets_segments(tmp_path)
     text = text.replace(f"{meshes}/hand_2finger.dae", str(tmp_path / "hand.ply"))  # link 6 (joint 4)
     (tmp_path / "hand.ply").write_text("ply\n")
     (tmp_path / "jaco.urdf").write_text(text)
-    source = Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova.toml"
+    source = Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova4.toml"
     robot_file = tmp_path / "robot.toml"
     robot_file.write_text(re.sub(r'urdf = "[^"]*"', 'urdf = "jaco.urdf"', source.read_text()))
     with warnings.catch_warnings(record=True) as caught:
@@ -352,7 +352,7 @@ def test_stl_and_obj_meshes_in_chromium(tmp_path):
     for name in ("binary.stl", "ascii.stl", "shape.obj"):
         points = read_mesh_vertices(tmp_path / name)
         assert {tuple(p) for p in np.round(points, 6)} == {tuple(p) for p in np.round(TETRAHEDRON, 6)}, name
-    document = tomllib.loads((Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova.toml")
+    document = tomllib.loads((Path(__file__).parents[2] / "src/momaslope/robot/data/pioneer3dx-kinova4.toml")
                              .read_text())
     document["name"] = "small"
     document["arm"] = {"urdf": str(urdf), "base_link": "base", "tip_link": "l4"}
