@@ -94,7 +94,7 @@ def test_a_failing_run_is_reported_in_its_row_and_the_others_complete(tmp_path):
     blocked.write_text("a file where the run folder should be")
     tasks = [RunTask(_paper('controller.name="pid"'), tmp_path / "ok"),
              RunTask(_paper('controller.name="pid"', "integration.control_period_s=1e-4"), tmp_path / "diverges"),
-             RunTask(_paper('controller.name="computed-torque"', 'integration.engine="compiled"'), tmp_path / "late"),
+             RunTask(_paper('integration.mode="continuous"', 'integration.engine="compiled"'), tmp_path / "late"),
              RunTask(_paper('controller.name="pid"'), blocked),
              RunTask(_paper('controller.name="anfc"'), tmp_path / "ok2")]
     seen = []

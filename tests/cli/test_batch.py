@@ -169,12 +169,14 @@ def test_sweep_through_a_scheduler_with_two_workers_equals_the_local_sweep(clust
 
 def test_compare_reports_a_run_that_raised_in_its_row_and_draws_the_boxes(tmp_path, capsys):
     out = tmp_path / "cmp"
-    assert main(["compare", "paper", "--controllers", "anfc,computed-torque", "--out", str(out), "--workers", "0",
-                 "--no-progress", *SETS, "--set", 'integration.engine="compiled"']) == 1
+    # computed torque on a redundant arm has no compiled law: the forced compiled engine refuses it, the PID runs
+    assert main(["compare", "steep-redundant", "--controllers", "pid,computed-torque", "--out", str(out),
+                 "--workers", "0", "--no-progress", "--set", "duration_s=0.01", "--set", 'integration.engine="compiled"',
+                 "--set", "controller.null_space.enabled=false"]) == 1
     captured = capsys.readouterr()
     assert "error: computed-torque did not complete" in captured.err
     assert "computed-torque: error: ScenarioError: field 'integration.engine'" in captured.out
     comparison = json.loads((out / "comparison.json").read_text())
-    assert comparison["anfc"]["status"] == "completed" and comparison["computed-torque"]["status"] == "error"
+    assert comparison["pid"]["status"] == "completed" and comparison["computed-torque"]["status"] == "error"
     assert comparison["computed-torque"]["failure_cause"].startswith("ScenarioError: field 'integration.engine'")
     assert (out / "comparison.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

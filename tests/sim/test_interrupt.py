@@ -17,7 +17,8 @@ from momaslope.sim.simulator import RunStatus
     ("pid", "compiled", CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),  # after the first chunk
 ])
 def test_an_interrupt_keeps_the_log_so_far(controller, engine, stop_after_s, exception):
-    scenario = load_scenario("paper", overrides=[f'controller.name="{controller}"', "duration_s=1",
+    scenario = load_scenario("paper", overrides=[f'controller.name="{controller}"', f'integration.engine="{engine}"',
+                                                 "duration_s=1",
                                                  "integration.reference_step_s=0.01", "integration.log_period_s=0.001"])
 
     def progress(t):

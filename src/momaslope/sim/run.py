@@ -35,8 +35,8 @@ def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = 
                                                setup.settings)
     if engine == "compiled" and not compiled:
         raise ScenarioError("field 'integration.engine' = \"compiled\" needs integration.mode = \"sampled\", "
-                            "controller.name = \"anfc\", \"pid\" or \"sliding-mode\" and "
-                            "integration.reference_step_s > 0")
+                            "integration.reference_step_s > 0 and a controller whose law compiles (every "
+                            "controller but computed torque on a redundant arm, and no null-space self-motion)")
     runner = simulate_compiled if compiled else simulate
     result = runner(setup.plant, setup.controller, setup.reference, setup.disturbances,
                     setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
