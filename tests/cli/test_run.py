@@ -1,6 +1,7 @@
 """`momaslope run` end to end on a reduced paper scenario, and `momaslope scenarios`."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ def test_run_writes_every_file_and_is_reproducible(tmp_path, capsys):
     assert main(["run", "paper", "--out", str(out), "--no-progress", *SETS]) == 0
     printed = capsys.readouterr().out
     assert "RMS position error" in printed and "real-time factor" in printed
+    assert re.search(r"engine\s+│\s+compiled\s", printed)
     for name in ["timeseries.csv", "metrics.json", "scenario.toml", *FIGURES]:
         assert (out / name).stat().st_size > 0, name
     metrics = json.loads((out / "metrics.json").read_text())

@@ -116,3 +116,18 @@ def test_chunked_compiled_run_equals_one_piece(monkeypatch):
         np.testing.assert_array_equal(result.columns[name], whole.columns[name], err_msg=name)
     steps = round(scenario.duration_s / scenario.integration.control_period_s)
     assert len(seen) == steps // 7 + 1 and seen[-1] == scenario.duration_s
+
+
+def test_the_run_says_which_engine_ran_and_why_not_the_compiled_one():
+    compiled = run_scenario(load_scenario("paper", overrides=REDUCED))
+    assert compiled.metadata["engine"] == "compiled" and compiled.metadata["engine_reason"] is None
+    redundant = run_scenario(load_scenario("steep-redundant", overrides=["duration_s=0.002",
+                                                                         'integration.engine="auto"']))
+    assert redundant.metadata["engine"] == "python"
+    assert "controller.null_space" in redundant.metadata["engine_reason"]
+    no_self_motion = run_scenario(load_scenario("steep-redundant", overrides=[
+        "duration_s=0.002", 'integration.engine="auto"', "controller.null_space.enabled=false"]))
+    assert no_self_motion.metadata["engine"] == "python"
+    assert "redundant arm" in no_self_motion.metadata["engine_reason"]
+    forced = load_scenario("paper", overrides=REDUCED + ['integration.engine="python"'])
+    assert run_scenario(forced).metadata["engine_reason"] == 'integration.engine = "python"'

@@ -49,7 +49,8 @@ def scenario_metrics(scenario: Scenario, result: Result, *, torque_limits, n_joi
                               force_start_s=force.start_s if force.enabled else None,
                               recovery_tolerance_mm=scenario.metrics.recovery_tolerance_mm)
     metrics.update(scenario=scenario.name, controller=scenario.controller.name, seed=scenario.seed,
-                   robot=scenario.robot, slope_deg=scenario.slope_deg, engine=result.metadata.get("engine"))
+                   robot=scenario.robot, slope_deg=scenario.slope_deg, engine=result.metadata.get("engine"),
+                   engine_reason=result.metadata.get("engine_reason"))
     metrics.update(contact_metrics(result, scenario.ground.friction))
     return metrics
 

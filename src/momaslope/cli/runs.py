@@ -48,6 +48,8 @@ def _summary_table(metrics: dict, title: str) -> Table:
         ("limits exceeded", ", ".join(metrics["limits_exceeded"]) or "none"),
         ("max cond(J)", number("max_jacobian_condition", 1)),
         *contact_summary_rows(metrics),
+        ("engine", str(metrics.get("engine") or "—")
+         + (f" ({metrics['engine_reason']})" if metrics.get("engine_reason") else "")),
         ("wall time", number("wall_time_s", 2, " s")),
         ("real-time factor", number("real_time_factor", 3)),
         ("compile / cache load (not in the wall time)", number("compile_time_s", 2, " s")),

@@ -166,6 +166,13 @@ class ComputedTorque(TaskSpacePID):
             return None
         return TaskSpaceController.compiled_law(self)
 
+    @property
+    def python_only_reason(self) -> str | None:
+        """Why :meth:`compiled_law` is None (reported with the engine of a run), or None."""
+        if self._compiled_model is not None:
+            return None
+        return "computed torque's g on a redundant arm (eq. 9 generalised) is evaluated in Python only"
+
     def compensation_model(self) -> CompiledModel | None:
         """The controller model as a :class:`~momaslope.model.compiled.CompiledModel` (None: redundant arm)."""
         return self._compiled_model

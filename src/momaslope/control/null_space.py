@@ -251,6 +251,9 @@ class NullSpaceController:
             raise AttributeError(name)
         return getattr(self.inner, name)
 
+    #: Why :meth:`compiled_law` is None (reported with the engine of a run).
+    python_only_reason = "the null-space self-motion (controller.null_space) runs in Python only"
+
     def compiled_law(self):
         """None: the self-motion term runs in Python (the compiled loop cannot run it)."""
         return None

@@ -37,7 +37,7 @@ from .reference import SampledReference, evaluate_segments
 from .simulator import (IntegrationMethod, Result, RunStatus, SampleLog, SimulationMode, SimulationSettings,
                         check_sample, column_names, interruption, record_sample)
 
-__all__ = ["supports", "simulate_compiled"]
+__all__ = ["supports", "unsupported_reason", "simulate_compiled"]
 
 # How the compiled loop ended (second value returned by :func:`_loop`).
 STOP_COMPLETED = 0               # every step ran
@@ -79,12 +79,24 @@ class DisturbanceArrays(NamedTuple):
     force_window: np.ndarray
 
 
-def supports(controller, reference, disturbances: Disturbances, settings: SimulationSettings) -> bool:
-    """Whether the compiled loop can run this combination (else the Python loop is used): sampled mode, a
-    controller whose law compiles, and a :class:`~momaslope.sim.reference.SampledReference`."""
+def unsupported_reason(controller, reference, disturbances: Disturbances, settings: SimulationSettings) -> str | None:
+    """Why the compiled loop cannot run this combination (then the Python loop is used), or None if it can:
+    it needs sampled mode, a controller whose law compiles and a
+    :class:`~momaslope.sim.reference.SampledReference`."""
+    if settings.mode != SimulationMode.SAMPLED:
+        return f"integration.mode = \"{settings.mode}\" (the compiled loop is sampled only)"
     compiled_law = getattr(controller, "compiled_law", None)
-    return (settings.mode == SimulationMode.SAMPLED and compiled_law is not None and compiled_law() is not None
-            and isinstance(reference, SampledReference))
+    if compiled_law is None or compiled_law() is None:
+        return getattr(controller, "python_only_reason", None) or \
+            f"the {getattr(controller, 'name', type(controller).__name__)} controller has no compiled law"
+    if not isinstance(reference, SampledReference):
+        return "the reference is not sampled (integration.reference_step_s = 0)"
+    return None
+
+
+def supports(controller, reference, disturbances: Disturbances, settings: SimulationSettings) -> bool:
+    """Whether the compiled loop can run this combination (see :func:`unsupported_reason`)."""
+    return unsupported_reason(controller, reference, disturbances, settings) is None
 
 
 @njit(cache=True)
