@@ -131,3 +131,15 @@ def test_the_run_says_which_engine_ran_and_why_not_the_compiled_one():
     assert "redundant arm" in no_self_motion.metadata["engine_reason"]
     forced = load_scenario("paper", overrides=REDUCED + ['integration.engine="python"'])
     assert run_scenario(forced).metadata["engine_reason"] == 'integration.engine = "python"'
+
+
+def test_compiled_loop_on_a_redundant_arm_without_self_motion():
+    # n = 6 (eight inputs, all six rows controlled, J_cᵀ not square): the PID's law compiles
+    results = {}
+    for engine in ("python", "compiled"):
+        scenario = load_scenario("steep-redundant", overrides=["duration_s=0.02", "controller.name=pid",
+                                                               "controller.null_space.enabled=false",
+                                                               f"integration.engine={engine}"])
+        results[engine] = run_scenario(scenario)
+    assert results["compiled"].status == results["python"].status == "completed"
+    assert_same_columns(results["python"], results["compiled"])
