@@ -134,6 +134,14 @@ def test_vary_seed_gives_each_trial_a_new_noise_draw():
         np.testing.assert_array_equal(second.result.columns[name], reseeded.columns[name], err_msg=name)
 
 
+def test_learn_vary_seed_from_the_cli(tmp_path, capsys):
+    out = tmp_path / "vary"
+    assert main(["learn", "paper-learned", "--trials", "2", "--no-baselines", "--vary-seed", "--out", str(out),
+                 "--set", "duration_s=0.05", "--set", "integration.log_period_s=0.01"]) == 0
+    assert "a new noise draw per trial" in capsys.readouterr().out
+    assert len((out / "learning.csv").read_text().splitlines()) == 3
+
+
 def test_learn_writes_the_curve(tmp_path):
     out = tmp_path / "curve"
     assert main(["learn", "paper-learned", "--trials", "2", "--no-baselines", "--out", str(out),
