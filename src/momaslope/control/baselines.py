@@ -171,7 +171,9 @@ class ComputedTorque(TaskSpacePID):
         """Why :meth:`compiled_law` is None (reported with the engine of a run), or None."""
         if self._compiled_model is not None:
             return None
-        return "computed torque's g on a redundant arm (eq. 9 generalised) is evaluated in Python only"
+        if self.n_task != self.n_q:
+            return "computed torque's g on a redundant arm (eq. 9 generalised) is evaluated in Python only"
+        return "the controller model's chain has no compiled kernels (momaslope.model.compiled)"
 
     def compensation_model(self) -> CompiledModel | None:
         """The controller model as a :class:`~momaslope.model.compiled.CompiledModel` (None: redundant arm)."""
