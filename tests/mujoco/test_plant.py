@@ -175,3 +175,22 @@ def test_end_effector_force_acts_like_the_models(f_ext):
     generalized = mass @ (mj.data.qacc - free_acceleration)
     expected = plant.pose_gradient(zeta).T @ np.asarray(f_ext)
     np.testing.assert_allclose(generalized[mj._qvel], expected[3:], atol=1e-10)
+
+
+@pytest.mark.parametrize("controller", ["anfc", "computed-torque"])
+def test_compiled_law_on_mujoco_reproduces_the_python_controller(controller):
+    # the same MuJoCo run with the controller's compiled law (auto) and with its Python compute (python)
+    runs = {}
+    for engine in ("python", "auto"):
+        scenario = load_scenario("paper", overrides=["duration_s=0.01", 'integration.plant="mujoco"',
+                                                     f'controller.name="{controller}"', f'integration.engine="{engine}"',
+                                                     "integration.log_period_s=0.001",
+                                                     "controller.anfc.update_period_s=0.0001"])
+        runs[engine] = run_scenario(scenario)
+        assert runs[engine].status == "completed"
+    assert runs["auto"].metadata["engine"] == "compiled" and runs["python"].metadata["engine"] == "python"
+    python, compiled = runs["python"].columns, runs["auto"].columns
+    assert list(python) == list(compiled)
+    for name, reference in python.items():
+        scale = max(np.abs(reference).max(), 1e-3)
+        np.testing.assert_allclose(compiled[name], reference, rtol=0, atol=1e-9 * scale, err_msg=name)

@@ -29,7 +29,7 @@ from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD
                            model_compensation)
 from ..errors import SimulationDiverged
 from ..model.compiled import (C_TRACK, C_WHEEL_RADIUS, METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, CompiledModel,
-                              kinematics_at, plant_step)
+                              kinematics_at, plant_step, pose_and_jacobian)
 from ..model.constraints import zeta_dot_into
 from ..reference import Reference
 from .disturbances import Disturbances, disturbance_at
@@ -37,7 +37,7 @@ from .reference import SampledReference, evaluate_segments
 from .simulator import (IntegrationMethod, Result, RunStatus, SampleLog, SimulationMode, SimulationSettings,
                         check_sample, column_names, interruption, record_sample)
 
-__all__ = ["supports", "unsupported_reason", "simulate_compiled"]
+__all__ = ["supports", "unsupported_reason", "simulate_compiled", "law_period"]
 
 # How the compiled loop ended (second value returned by :func:`_loop`).
 STOP_COMPLETED = 0               # every step ran
@@ -211,6 +211,25 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
                 tau_total[i] = tau[i] + tau_dist[i]
             plant_step(params, work, state, tau_total, force_now, dt, plan.method, j == 0, state)
     return logged, STOP_COMPLETED, end
+
+
+@njit(cache=True)
+def law_period(params, work, law, law_work, model_params, model_work, segments, segment_step, t, zeta, qdot,
+               measured_force, use_force, integral, g, nfs_mode, nfs_dt, integral_dt, pose, jacobian, zeta_dot,
+               reference):
+    """One control period of a compiled law at a (ζ, q̇) measured on another plant (the MuJoCo loop of
+    :mod:`momaslope.sim.mujoco_plant`): the reference at ``t``, x and J (eqs. 1, 2, 5), ζ̇ = S̄q̇, computed
+    torque's g if the law needs it, then :func:`~momaslope.control.law.control_step` (τ in ``law_work.tau``).
+    The same calls as one step of :func:`_loop`, in one dispatch from Python. Returns False on a non-finite
+    NFS input or a singular J_c."""
+    evaluate_segments(segments, segment_step, t, reference)
+    pose_and_jacobian(params, work, zeta, pose, jacobian)
+    zeta_dot_into(zeta, qdot, params.constants[C_WHEEL_RADIUS], params.constants[C_TRACK], zeta_dot)
+    if law.compensation == COMPENSATION_MODEL and not model_compensation(
+            model_params, model_work, law, law_work, zeta, qdot, pose, jacobian, reference, g):
+        return False
+    return control_step(law, law_work, zeta, zeta_dot, qdot, pose, jacobian, reference, measured_force, use_force,
+                        integral, g, nfs_mode, nfs_dt, integral_dt)
 
 
 def simulate_compiled(plant, controller, reference: SampledReference, disturbances: Disturbances,

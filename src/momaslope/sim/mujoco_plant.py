@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..control.base import Controller
+from ..control.base import ControlOutput, Controller
 from ..reference import Reference
 from ..errors import SimulationDiverged
 from ..model import SlopeModel
@@ -243,11 +243,90 @@ def _log_contacts(log: SampleLog, robot: MujocoRobot, state: ContactState, slip_
     log.add("contact_violation", 1.0 if violation else 0.0)
 
 
+class _CompiledLawStepper:
+    """The controller's compiled law called once per period on MuJoCo's measurements (what
+    :func:`~momaslope.sim.compiled_loop.simulate_compiled` does on the model plant): the reference segments,
+    the compiled kinematics and the law kernel in one dispatch instead of the Python controller's
+    ``compute``. At the logged samples the Python controller rebuilds the signals from the recorded ∫γ and
+    compensation (``signals_at``); at the end it takes over the loop's state (``resume_sampled``)."""
+
+    def __init__(self, plant, controller, reference, period: float, measures_force: bool):
+        from ..control.law import make_law_workspace
+        from ..model.compiled import CompiledModel
+        compiled = CompiledModel.from_model(plant)
+        self.params, self.work = compiled.params, compiled.workspace()
+        controller_model = getattr(controller, "compensation_model", lambda: None)()
+        model = compiled if controller_model is None else controller_model
+        self.model_params, self.model_work = model.params, model.workspace()
+        self.controller, self.period, self.measures_force = controller, period, bool(measures_force)
+        self.law = controller.compiled_law()
+        m = self.law.gains.rows.size
+        self.law_work = make_law_workspace(plant.n_q, m, self.law.nfs_centers.shape[2], with_parts=False)
+        self.integral, self.first_call, self.held = controller.compiled_state()
+        self.g = self.held.copy()
+        self.g_step = np.zeros(m)
+        self.update_every = int(getattr(controller, "update_every", 1))
+        self.segments, self.segment_step = reference.coefficients, reference.step_s
+        self.pose, self.jacobian = np.zeros(6), np.zeros((6, plant.n_q))
+        self.zeta_dot, self.reference = np.zeros(plant.n_zeta), np.zeros((3, 6))
+        self.uses_compensation = getattr(controller, "compensation_name", None) is not None
+        self.calls = 0
+
+    def step(self, k: int, t: float, zeta, qdot, f_measured, *, final: bool, want_output: bool):
+        """τ for period ``k`` at time ``t`` (s) (and, if ``want_output``, the ControlOutput for the log)."""
+        from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD
+        from .compiled_loop import law_period
+        integral_before = self.integral.copy()
+        if final:
+            mode = NFS_EVALUATE
+            self.held[:] = self.g
+        elif (self.first_call + k) % self.update_every == 0:
+            mode = NFS_ADAPT
+        else:
+            mode = NFS_HOLD
+        g_before = self.g.copy()
+        force = np.zeros(6) if f_measured is None else np.ascontiguousarray(f_measured, dtype=float)
+        ok = law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
+                        self.segments, self.segment_step, t, np.ascontiguousarray(zeta), np.ascontiguousarray(qdot),
+                        force, self.measures_force and f_measured is not None, self.integral, self.g, mode,
+                        self.period * self.update_every, 0.0 if final else self.period, self.pose, self.jacobian,
+                        self.zeta_dot, self.reference)
+        tau = self.law_work.tau.copy()
+        if not ok or not np.all(np.isfinite(tau)):
+            raise SimulationDiverged(t, "non-finite torque from the controller")
+        if mode == NFS_ADAPT and self.first_call + k > 0:
+            self.g_step[:] = np.abs(self.g - g_before)
+        if not final:
+            self.calls = k + 1
+        if not want_output:
+            return tau, None
+        ref = self.reference_now()
+        output = self.controller.signals_at(zeta, qdot, ref, integral=integral_before,
+                                            compensation=self.g.copy() if self.uses_compensation else None,
+                                            f_ext=f_measured)
+        output.signals["tau"] = tau.copy()
+        if "g_hat_step" in output.signals:
+            phi = self.law.nfs_phi
+            output.signals["nfs_effective_rules"] = 1.0 / np.sum(phi ** 2, axis=1)
+            output.signals["g_hat_step"] = self.g_step.copy()
+        return tau, ControlOutput(tau=tau, state_rate=output.state_rate, signals=output.signals)
+
+    def reference_now(self) -> Reference:
+        """x_d, ẋ_d, ẍ_d of the last :meth:`step` (copies)."""
+        return Reference(pose=self.reference[0].copy(), velocity=self.reference[1].copy(),
+                         acceleration=self.reference[2].copy())
+
+    def finish(self, completed: bool) -> None:
+        """Hand the loop's ∫γ, call count and held ĝ back to the controller."""
+        self.controller.resume_sampled(integral=self.integral, calls=self.first_call + self.calls,
+                                       held_g_hat=self.held if completed else self.g.copy())
+
+
 def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callable[[float], Reference],
                     disturbances: Disturbances, settings: SimulationSettings, *, zeta0: np.ndarray,
                     qdot0: np.ndarray, friction: float, on_violation: str = "report",
                     controller_measures_force: bool = False,
-                    progress: Callable[[float], None] | None = None) -> Result:
+                    progress: Callable[[float], None] | None = None, compiled_law: bool = False) -> Result:
     """Run the closed loop on MuJoCo from (ζ0, q̇0) and return the same :class:`Result` as ``simulate``.
 
     Parameters
@@ -257,6 +336,9 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
     controller, reference, disturbances, settings : as for :func:`momaslope.sim.simulator.simulate`
         (``settings.mode`` must be ``"sampled"``).
     friction : μ of the wheels; on_violation : ``"report"`` (log it) or ``"stop"`` (end the run there).
+    compiled_law : call the controller's compiled law each period (the controller must have one and the
+        reference must be a :class:`~momaslope.sim.reference.SampledReference`) instead of its Python
+        ``compute``: the same law kernel and kinematics as the compiled loop, several times faster.
 
     Raises
     ------
@@ -299,16 +381,23 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
         if violation and on_violation == "stop":
             raise SimulationDiverged(t, f"contact violation ({violation})")
 
+    stepper = _CompiledLawStepper(plant, controller, reference, period, controller_measures_force) \
+        if compiled_law else None
     try:
         for k in range(steps):
             t = k * period
-            ref = reference(t)
             zeta, qdot = robot.measure()
-            output = controller.compute(t, zeta, qdot, ref, period, measured_force(t))
-            tau = np.asarray(output.tau, dtype=float)
-            if not np.all(np.isfinite(tau)):
-                raise SimulationDiverged(t, "non-finite torque from the controller")
-            if k % log_every == 0:
+            logged = k % log_every == 0
+            if stepper is not None:
+                tau, output = stepper.step(k, t, zeta, qdot, measured_force(t), final=False, want_output=logged)
+                ref = stepper.reference_now() if logged else None
+            else:
+                ref = reference(t)
+                output = controller.compute(t, zeta, qdot, ref, period, measured_force(t))
+                tau = np.asarray(output.tau, dtype=float)
+                if not np.all(np.isfinite(tau)):
+                    raise SimulationDiverged(t, "non-finite torque from the controller")
+            if logged:
                 record(t, zeta, qdot, ref, output, disturbances.torque(t + 0.5 * dt), disturbances.force(t + 0.5 * dt))
             for j in range(substeps):
                 t_step = t + j * dt
@@ -318,8 +407,12 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
                 progress((k + 1) * period)
         t = steps * period
         zeta, qdot = robot.measure()
-        ref = reference(t)
-        output = controller.evaluate(t, zeta, qdot, ref, measured_force(t))
+        if stepper is not None:
+            _, output = stepper.step(steps, t, zeta, qdot, measured_force(t), final=True, want_output=True)
+            ref = stepper.reference_now()
+        else:
+            ref = reference(t)
+            output = controller.evaluate(t, zeta, qdot, ref, measured_force(t))
         record(t, zeta, qdot, ref, output, disturbances.torque(t), disturbances.force(t))
         status = "completed"
     except SimulationDiverged as exc:
@@ -328,6 +421,8 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
         t_fail = log.rows["t"][-1] if log.rows.get("t") else 0.0
         failure, status = SimulationDiverged(t_fail, f"{type(exc).__name__}: {exc}"), "diverged"
     wall = _time.perf_counter() - start
+    if stepper is not None:
+        stepper.finish(status == "completed")
     columns = log.columns()
     simulated = float(columns["t"][-1]) if columns.get("t") is not None and len(columns["t"]) else 0.0
     if failure is not None:
@@ -351,11 +446,23 @@ def run_setup_on_mujoco(scenario, setup, *, progress=None) -> Result:
     from ..errors import ScenarioError
     if setup.settings.mode != "sampled":
         raise ScenarioError("field 'integration.mode' must be \"sampled\" with integration.plant = \"mujoco\"")
+    from .compiled_loop import unsupported_reason
+    engine = scenario.integration.engine
+    reason = unsupported_reason(setup.controller, setup.reference, setup.disturbances, setup.settings)
+    if engine == "compiled" and reason is not None:
+        raise ScenarioError(f"field 'integration.engine' = \"compiled\" cannot run this scenario: {reason}; "
+                            f"use \"auto\" or \"python\"")
+    compiled = engine != "python" and reason is None
     result = simulate_mujoco(setup.plant, setup.controller, setup.reference, setup.disturbances, setup.settings,
                              zeta0=setup.zeta0, qdot0=setup.qdot0, friction=scenario.ground.friction,
                              on_violation=scenario.ground.on_violation,
-                             controller_measures_force=scenario.controller.measured_force, progress=progress)
-    result.metadata["engine"] = "python"
+                             controller_measures_force=scenario.controller.measured_force, progress=progress,
+                             compiled_law=compiled)
+    # "compiled" here: the controller's compiled law each period; the plant is MuJoCo either way
+    result.metadata["engine"] = "compiled" if compiled else "python"
+    chosen = 'integration.engine = "python"'
+    result.metadata["engine_reason"] = None if compiled else reason if engine != "python" else \
+        chosen if reason is None else f"{chosen}; {reason}"
     result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,
                            seed=scenario.seed, slope_deg=scenario.slope_deg)
     return result
