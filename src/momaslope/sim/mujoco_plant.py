@@ -87,6 +87,7 @@ class MujocoRobot:
         self.rotation_base_slope = rot_y(-math.radians(float(slope_deg)))  # ᴮR_S of eq. (1)
         self._yaw = 0.0
         self._jacp = np.zeros((3, model.nv))
+        self._point = np.zeros(3)
         self._force = np.zeros(6)
 
     def set_state(self, zeta: np.ndarray, qdot: np.ndarray) -> None:
@@ -183,17 +184,19 @@ class MujocoRobot:
         """Velocity (m/s) of each wheel's lowest material point along the platform's heading and across it,
         both in the slope plane: zero when the wheel rolls without slipping."""
         mujoco, model, data = self._mj, self.model, self.data
-        rotation = data.xmat[self._platform].reshape(3, 3)
-        heading = np.array([rotation[0, 0], rotation[1, 0], 0.0])
-        heading /= max(np.linalg.norm(heading), 1e-12)
-        across = np.array([-heading[1], heading[0], 0.0])
+        rotation = data.xmat[self._platform]  # row-major 3×3: the heading is its first column in the plane
+        hx, hy = float(rotation[0]), float(rotation[3])
+        norm = max(math.hypot(hx, hy), 1e-12)
+        hx, hy = hx / norm, hy / norm
         radius = self.robot.platform.wheel_radius
         longitudinal, lateral = np.zeros(2), np.zeros(2)
+        point, jacp, qvel = self._point, self._jacp, data.qvel
         for index, body in enumerate(self._wheels):
-            point = data.xpos[body] - np.array([0.0, 0.0, radius])  # the wheel's lowest point
-            mujoco.mj_jac(model, data, self._jacp, None, point, body)
-            velocity = self._jacp @ data.qvel
-            longitudinal[index], lateral[index] = velocity @ heading, velocity @ across
+            point[:] = data.xpos[body]
+            point[2] -= radius  # the wheel's lowest point
+            mujoco.mj_jac(model, data, jacp, None, point, body)
+            vx, vy = float(jacp[0] @ qvel), float(jacp[1] @ qvel)
+            longitudinal[index], lateral[index] = vx * hx + vy * hy, -vx * hy + vy * hx
         return longitudinal, lateral
 
     def contact_state(self) -> ContactState:
@@ -250,9 +253,16 @@ class _CompiledLawStepper:
     ``compute``. At the logged samples the Python controller rebuilds the signals from the recorded ∫γ and
     compensation (``signals_at``); at the end it takes over the loop's state (``resume_sampled``)."""
 
-    def __init__(self, plant, controller, reference, period: float, measures_force: bool):
-        from ..control.law import make_law_workspace
+    def __init__(self, plant, controller, reference, disturbances, period: float, measures_force: bool):
+        from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, make_law_workspace
         from ..model.compiled import CompiledModel
+        from .compiled_loop import law_period
+        from .disturbances import disturbance_at
+        self._law_period, self._disturbance_at = law_period, disturbance_at
+        self._modes = (NFS_ADAPT, NFS_EVALUATE, NFS_HOLD)
+        self._disturbance_arrays = disturbances.compiled_arrays()
+        self._tau_dist, self._force_dist = np.zeros(plant.n_q), np.zeros(6)
+        self._no_force = np.zeros(6)
         compiled = CompiledModel.from_model(plant)
         self.params, self.work = compiled.params, compiled.workspace()
         controller_model = getattr(controller, "compensation_model", lambda: None)()
@@ -274,8 +284,7 @@ class _CompiledLawStepper:
 
     def step(self, k: int, t: float, zeta, qdot, f_measured, *, final: bool, want_output: bool):
         """τ for period ``k`` at time ``t`` (s) (and, if ``want_output``, the ControlOutput for the log)."""
-        from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD
-        from .compiled_loop import law_period
+        NFS_ADAPT, NFS_EVALUATE, NFS_HOLD = self._modes
         integral_before = self.integral.copy()
         if final:
             mode = NFS_EVALUATE
@@ -284,17 +293,18 @@ class _CompiledLawStepper:
             mode = NFS_ADAPT
         else:
             mode = NFS_HOLD
-        g_before = self.g.copy()
-        force = np.zeros(6) if f_measured is None else np.ascontiguousarray(f_measured, dtype=float)
-        ok = law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
-                        self.segments, self.segment_step, t, np.ascontiguousarray(zeta), np.ascontiguousarray(qdot),
-                        force, self.measures_force and f_measured is not None, self.integral, self.g, mode,
-                        self.period * self.update_every, 0.0 if final else self.period, self.pose, self.jacobian,
-                        self.zeta_dot, self.reference)
+        adapt = mode == NFS_ADAPT and self.first_call + k > 0
+        g_before = self.g.copy() if adapt else None
+        force = self._no_force if f_measured is None else np.ascontiguousarray(f_measured, dtype=float)
+        ok = self._law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
+                              self.segments, self.segment_step, t, zeta, qdot, force,
+                              self.measures_force and f_measured is not None, self.integral, self.g, mode,
+                              self.period * self.update_every, 0.0 if final else self.period, self.pose,
+                              self.jacobian, self.zeta_dot, self.reference)
         tau = self.law_work.tau.copy()
-        if not ok or not np.all(np.isfinite(tau)):
+        if not ok or not math.isfinite(float(tau.sum())):
             raise SimulationDiverged(t, "non-finite torque from the controller")
-        if mode == NFS_ADAPT and self.first_call + k > 0:
+        if adapt:
             self.g_step[:] = np.abs(self.g - g_before)
         if not final:
             self.calls = k + 1
@@ -310,6 +320,11 @@ class _CompiledLawStepper:
             output.signals["nfs_effective_rules"] = 1.0 / np.sum(phi ** 2, axis=1)
             output.signals["g_hat_step"] = self.g_step.copy()
         return tau, ControlOutput(tau=tau, state_rate=output.state_rate, signals=output.signals)
+
+    def disturbances_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(τ_dist, F_ext) at ``t`` (s) by the compiled loop's kernel (buffers, overwritten by the next call)."""
+        self._disturbance_at(t, *self._disturbance_arrays, self._tau_dist, self._force_dist)
+        return self._tau_dist, self._force_dist
 
     def reference_now(self) -> Reference:
         """x_d, ẋ_d, ẍ_d of the last :meth:`step` (copies)."""
@@ -381,7 +396,7 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
         if violation and on_violation == "stop":
             raise SimulationDiverged(t, f"contact violation ({violation})")
 
-    stepper = _CompiledLawStepper(plant, controller, reference, period, controller_measures_force) \
+    stepper = _CompiledLawStepper(plant, controller, reference, disturbances, period, controller_measures_force) \
         if compiled_law else None
     try:
         for k in range(steps):
@@ -400,8 +415,12 @@ def simulate_mujoco(plant: SlopeModel, controller: Controller, reference: Callab
             if logged:
                 record(t, zeta, qdot, ref, output, disturbances.torque(t + 0.5 * dt), disturbances.force(t + 0.5 * dt))
             for j in range(substeps):
-                t_step = t + j * dt
-                robot.step(tau + disturbances.torque(t_step + 0.5 * dt), disturbances.force(t_step + 0.5 * dt))
+                t_mid = t + j * dt + 0.5 * dt
+                if stepper is not None:
+                    torque, force = stepper.disturbances_at(t_mid)
+                    robot.step(tau + torque, force)
+                else:
+                    robot.step(tau + disturbances.torque(t_mid), disturbances.force(t_mid))
             slip_distance += period * robot.wheel_slip_speeds()
             if progress is not None:
                 progress((k + 1) * period)
