@@ -259,6 +259,18 @@ def task_space_torque(jacobian, gains, gamma, integral, compensation, use_compen
 
 
 @njit(cache=True)
+def _measured_errors(law, work, qdot, pose, jacobian, reference):
+    """ẋ = Jq̇ (Remark 2) into ``work.x_dot``, then eq. (11) into ``work.errors`` and ``work.task``."""
+    n_q = jacobian.shape[1]
+    for i in range(6):
+        acc = 0.0
+        for j in range(n_q):
+            acc += jacobian[i, j] * qdot[j]
+        work.x_dot[i] = acc
+    error_system(pose, work.x_dot, reference, law.gains.lam, law.gains.rows, work.errors, work.task)
+
+
+@njit(cache=True)
 def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_ext, use_force, integral, g,
                  nfs_mode, nfs_dt, integral_dt):
     """One evaluation of a task-space law: ẋ = Jq̇, eq. (11), χ and the NFS (eqs. 10, 19), eq. (17).
@@ -280,13 +292,7 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
     ok : False if the NFS input or γ was not finite (the NFS is then left as it was).
     """
     rows = law.gains.rows
-    n_q = jacobian.shape[1]
-    for i in range(6):
-        acc = 0.0
-        for j in range(n_q):
-            acc += jacobian[i, j] * qdot[j]
-        work.x_dot[i] = acc
-    error_system(pose, work.x_dot, reference, law.gains.lam, rows, work.errors, work.task)
+    _measured_errors(law, work, qdot, pose, jacobian, reference)
     gamma = work.task[TASK_GAMMA]
     ok = True
     if law.compensation == COMPENSATION_NFS:
@@ -318,12 +324,6 @@ def model_compensation(params, model_work, law, work, zeta, qdot, pose, jacobian
     (as :func:`control_step` does again). Returns False if J_c is exactly singular.
     """
     rows = law.gains.rows
-    n_q = jacobian.shape[1]
-    for i in range(6):
-        acc = 0.0
-        for j in range(n_q):
-            acc += jacobian[i, j] * qdot[j]
-        work.x_dot[i] = acc
-    error_system(pose, work.x_dot, reference, law.gains.lam, rows, work.errors, work.task)
+    _measured_errors(law, work, qdot, pose, jacobian, reference)
     return task_space_force(params, model_work, zeta, qdot, jacobian, rows, work.task[TASK_X_GAMMA_DOT],
                             work.task[TASK_X_GAMMA_DDOT], g)

@@ -37,7 +37,7 @@ from .reference import SampledReference, evaluate_segments
 from .simulator import (IntegrationMethod, Result, RunStatus, SampleLog, SimulationMode, SimulationSettings,
                         check_sample, column_names, interruption, record_sample)
 
-__all__ = ["supports", "unsupported_reason", "simulate_compiled", "law_period"]
+__all__ = ["supports", "unsupported_reason", "choose_engine", "simulate_compiled", "law_period"]
 
 # How the compiled loop ended (second value returned by :func:`_loop`).
 STOP_COMPLETED = 0               # every step ran
@@ -92,6 +92,27 @@ def unsupported_reason(controller, reference, disturbances: Disturbances, settin
     if not isinstance(reference, SampledReference):
         return "the reference is not sampled (integration.reference_step_s = 0)"
     return None
+
+
+def choose_engine(engine: str, controller, reference, disturbances: Disturbances,
+                  settings: SimulationSettings) -> tuple[bool, str | None]:
+    """(use the compiled law?, why not — for ``Result.metadata["engine_reason"]``) for ``integration.engine``
+    = ``engine`` ("auto", "compiled", "python").
+
+    Raises
+    ------
+    ScenarioError
+        If ``engine`` is "compiled" and :func:`unsupported_reason` gives a reason.
+    """
+    from ..errors import ScenarioError
+    reason = unsupported_reason(controller, reference, disturbances, settings)
+    if engine == "compiled" and reason is not None:
+        raise ScenarioError(f"field 'integration.engine' = \"compiled\" cannot run this scenario: {reason}; "
+                            f"use \"auto\" or \"python\"")
+    if engine != "python":
+        return reason is None, reason
+    chosen = 'integration.engine = "python"'
+    return False, chosen if reason is None else f"{chosen}; {reason}"
 
 
 def supports(controller, reference, disturbances: Disturbances, settings: SimulationSettings) -> bool:

@@ -465,13 +465,9 @@ def run_setup_on_mujoco(scenario, setup, *, progress=None) -> Result:
     from ..errors import ScenarioError
     if setup.settings.mode != "sampled":
         raise ScenarioError("field 'integration.mode' must be \"sampled\" with integration.plant = \"mujoco\"")
-    from .compiled_loop import unsupported_reason
-    engine = scenario.integration.engine
-    reason = unsupported_reason(setup.controller, setup.reference, setup.disturbances, setup.settings)
-    if engine == "compiled" and reason is not None:
-        raise ScenarioError(f"field 'integration.engine' = \"compiled\" cannot run this scenario: {reason}; "
-                            f"use \"auto\" or \"python\"")
-    compiled = engine != "python" and reason is None
+    from .compiled_loop import choose_engine
+    compiled, reason = choose_engine(scenario.integration.engine, setup.controller, setup.reference,
+                                     setup.disturbances, setup.settings)
     result = simulate_mujoco(setup.plant, setup.controller, setup.reference, setup.disturbances, setup.settings,
                              zeta0=setup.zeta0, qdot0=setup.qdot0, friction=scenario.ground.friction,
                              on_violation=scenario.ground.on_violation,
@@ -479,9 +475,7 @@ def run_setup_on_mujoco(scenario, setup, *, progress=None) -> Result:
                              compiled_law=compiled)
     # "compiled" here: the controller's compiled law each period; the plant is MuJoCo either way
     result.metadata["engine"] = "compiled" if compiled else "python"
-    chosen = 'integration.engine = "python"'
-    result.metadata["engine_reason"] = None if compiled else reason if engine != "python" else \
-        chosen if reason is None else f"{chosen}; {reason}"
+    result.metadata["engine_reason"] = reason
     result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,
                            seed=scenario.seed, slope_deg=scenario.slope_deg)
     return result

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ScenarioError
 from .build import RunSetup, build_run
-from .compiled_loop import simulate_compiled, unsupported_reason
+from .compiled_loop import choose_engine, simulate_compiled
 from .contact_log import with_contact
 from .scenario import Scenario, scenario_from_dict
 from .simulator import Result, RunStatus, simulate
@@ -30,20 +29,14 @@ def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = 
     if scenario.integration.plant == "mujoco":  # MuJoCo with real contact (momaslope.sim.mujoco_plant)
         from .mujoco_plant import run_setup_on_mujoco
         return run_setup_on_mujoco(scenario, setup, progress=progress)
-    engine = scenario.integration.engine
-    reason = unsupported_reason(setup.controller, setup.reference, setup.disturbances, setup.settings)
-    compiled = engine != "python" and reason is None
-    if engine == "compiled" and not compiled:
-        raise ScenarioError(f"field 'integration.engine' = \"compiled\" cannot run this scenario: {reason}; "
-                            f"use \"auto\" or \"python\"")
+    compiled, reason = choose_engine(scenario.integration.engine, setup.controller, setup.reference,
+                                     setup.disturbances, setup.settings)
     runner = simulate_compiled if compiled else simulate
     result = runner(setup.plant, setup.controller, setup.reference, setup.disturbances,
                     setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
                     controller_measures_force=scenario.controller.measured_force, progress=progress)
     result.metadata["engine"] = "compiled" if compiled else "python"
-    chosen = 'integration.engine = "python"'
-    result.metadata["engine_reason"] = None if compiled else reason if engine != "python" else \
-        chosen if reason is None else f"{chosen}; {reason}"
+    result.metadata["engine_reason"] = reason
     result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,
                            seed=scenario.seed, slope_deg=scenario.slope_deg)
     # the contact forces and margins at every logged sample; [ground] on_violation = "stop" cuts the result
