@@ -29,7 +29,10 @@ from ..reference import Reference
 from ..errors import SimulationDiverged
 from ..model import SlopeModel
 from ..model.kinematics import euler_zyz, euler_zyz_rate_matrix, rot_y, wrap_angle
-from .disturbances import Disturbances
+from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, make_law_workspace
+from ..model.compiled import CompiledModel
+from .compiled_loop import choose_engine, law_period
+from .disturbances import Disturbances, disturbance_at
 from .simulator import Result, SampleLog, SimulationSettings, check_sample, column_names, record_sample
 from ..mujoco.mjcf import CASTER_GEOM, END_EFFECTOR_SITE, PLATFORM_BODY, WHEEL_BODIES, WHEEL_GEOMS, joint_names, \
     link_body, robot_mjcf
@@ -254,12 +257,6 @@ class _CompiledLawStepper:
     compensation (``signals_at``); at the end it takes over the loop's state (``resume_sampled``)."""
 
     def __init__(self, plant, controller, reference, disturbances, period: float, measures_force: bool):
-        from ..control.law import NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, make_law_workspace
-        from ..model.compiled import CompiledModel
-        from .compiled_loop import law_period
-        from .disturbances import disturbance_at
-        self._law_period, self._disturbance_at = law_period, disturbance_at
-        self._modes = (NFS_ADAPT, NFS_EVALUATE, NFS_HOLD)
         self._disturbance_arrays = disturbances.compiled_arrays()
         self._tau_dist, self._force_dist = np.zeros(plant.n_q), np.zeros(6)
         self._no_force = np.zeros(6)
@@ -284,7 +281,6 @@ class _CompiledLawStepper:
 
     def step(self, k: int, t: float, zeta, qdot, f_measured, *, final: bool, want_output: bool):
         """τ for period ``k`` at time ``t`` (s) (and, if ``want_output``, the ControlOutput for the log)."""
-        NFS_ADAPT, NFS_EVALUATE, NFS_HOLD = self._modes
         integral_before = self.integral.copy()
         if final:
             mode = NFS_EVALUATE
@@ -296,7 +292,7 @@ class _CompiledLawStepper:
         adapt = mode == NFS_ADAPT and self.first_call + k > 0
         g_before = self.g.copy() if adapt else None
         force = self._no_force if f_measured is None else np.ascontiguousarray(f_measured, dtype=float)
-        ok = self._law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
+        ok = law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
                               self.segments, self.segment_step, t, zeta, qdot, force,
                               self.measures_force and f_measured is not None, self.integral, self.g, mode,
                               self.period * self.update_every, 0.0 if final else self.period, self.pose,
@@ -323,7 +319,7 @@ class _CompiledLawStepper:
 
     def disturbances_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(τ_dist, F_ext) at ``t`` (s) by the compiled loop's kernel (buffers, overwritten by the next call)."""
-        self._disturbance_at(t, *self._disturbance_arrays, self._tau_dist, self._force_dist)
+        disturbance_at(t, *self._disturbance_arrays, self._tau_dist, self._force_dist)
         return self._tau_dist, self._force_dist
 
     def reference_now(self) -> Reference:
@@ -465,7 +461,6 @@ def run_setup_on_mujoco(scenario, setup, *, progress=None) -> Result:
     from ..errors import ScenarioError
     if setup.settings.mode != "sampled":
         raise ScenarioError("field 'integration.mode' must be \"sampled\" with integration.plant = \"mujoco\"")
-    from .compiled_loop import choose_engine
     compiled, reason = choose_engine(scenario.integration.engine, setup.controller, setup.reference,
                                      setup.disturbances, setup.settings)
     result = simulate_mujoco(setup.plant, setup.controller, setup.reference, setup.disturbances, setup.settings,
