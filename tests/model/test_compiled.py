@@ -311,11 +311,12 @@ def test_plant_step_reusing_the_controllers_kinematics_is_bit_identical(models, 
     zeta, qdot, tau, f_ext = random_state(rng, slope_model)
     state = np.r_[zeta, qdot]
     for force in (np.zeros(6), f_ext):
-        fresh = compiled.plant_step(model.params, model.workspace(), state, tau, force, 1e-3, method, False,
-                                    np.empty_like(state))
+        fresh, reused = np.empty_like(state), np.empty_like(state)
+        compiled.plant_step(model.params, model.workspace(), state, tau, force, 1e-3, method, False, fresh)
         work = model.workspace()
-        pose, jacobian = compiled.kinematics_at(model.params, work, zeta, np.empty(6), np.empty((6, slope_model.n_q)))
-        reused = compiled.plant_step(model.params, work, state, tau, force, 1e-3, method, True, np.empty_like(state))
+        pose, jacobian = np.empty(6), np.empty((6, slope_model.n_q))
+        compiled.kinematics_at(model.params, work, zeta, pose, jacobian)
+        compiled.plant_step(model.params, work, state, tau, force, 1e-3, method, True, reused)
         np.testing.assert_array_equal(reused, fresh)
         expected_pose, expected_jacobian = model.pose_and_jacobian(zeta)
         np.testing.assert_array_equal(pose, expected_pose)

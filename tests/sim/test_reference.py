@@ -63,12 +63,14 @@ def test_kernel_wraps_euler_rows_and_clamps_times():
     coefficients = np.zeros((1, 6, 6))
     coefficients[0, 0] = 3.0
     coefficients[0, 1] = 0.5
-    out = evaluate_segments(coefficients, 1.0, 1.0, np.empty((3, 6)))
+    out = np.empty((3, 6))
+    evaluate_segments(coefficients, 1.0, 1.0, out)
     np.testing.assert_allclose(out[0, :3], 3.5)
     np.testing.assert_allclose(out[0, 3:], 3.5 - 2 * np.pi)
     np.testing.assert_allclose(out[1], 0.5)
     np.testing.assert_allclose(out[2], 0.0)
-    late = evaluate_segments(coefficients, 1.0, 2.0, np.empty((3, 6)))  # past the end: the last segment
+    late = np.empty((3, 6))
+    evaluate_segments(coefficients, 1.0, 2.0, late)  # past the end: the last segment
     np.testing.assert_allclose(late[0, :3], 4.0)
 
 

@@ -19,7 +19,8 @@ update. ``fastmath`` is used in one place only, the distance sum of ``_log_firin
 """
 
 import numpy as np
-from numba import njit
+
+from .._jit import kernel
 
 #: Relative log firing strengths below this are flushed to 0: exp(-700) ≈ 1e-304, just above the subnormal
 #: range (< 2.2e-308), where every multiplication costs ~100× more on x86 (measured: a rule layout with many
@@ -34,7 +35,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "nsz"})
+@kernel(error_model="numpy", fastmath={"reassoc", "nsz"})
 def _log_firing(chi, centers, inv_widths, k, j):
     """Return s_kj = -sum_i ((chi_i - centers_kji) / widths_kji)**2 (log of the product in Eq. (10)).
 
@@ -48,7 +49,7 @@ def _log_firing(chi, centers, inv_widths, k, j):
     return -acc
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(error_model="numpy", inline="always")
 def _forward(chi, centers, inv_widths, weights, phi, g):
     """Fill phi (normalised firing strengths, dg/dw of Eq. (16)) and g (Eq. (10))."""
     n_k, n_r = weights.shape
@@ -75,7 +76,7 @@ def _forward(chi, centers, inv_widths, weights, phi, g):
         g[k] = gk
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(error_model="numpy", inline="always")
 def _all_finite(x):
     acc = 0.0
     for i in range(x.shape[0]):
@@ -83,7 +84,7 @@ def _all_finite(x):
     return acc == 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def nfs_value(chi, centers, inv_widths, weights, phi, g):
     """Eq. (10) for all K outputs; write phi (K, N_r) and g (K,).
 
@@ -95,7 +96,7 @@ def nfs_value(chi, centers, inv_widths, weights, phi, g):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def nfs_scaled_gradients(chi, centers, inv_widths, weights, scale_w, scale_c,
                          scale_s, widths, sigma_floor, project, phi, g,
                          out_w, out_c, out_s):
@@ -135,7 +136,7 @@ def nfs_scaled_gradients(chi, centers, inv_widths, weights, scale_w, scale_c,
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel(error_model="numpy")
 def nfs_adapt(chi, gamma, dt, gain_w, gain_c, gain_s, sigma_floor,
               centers, widths, inv_widths, weights, phi, g):
     """One explicit Euler step of Eq. (19), in place, fused with Eqs. (10) and (16).

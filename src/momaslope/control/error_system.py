@@ -35,7 +35,9 @@ def pose_error(x: np.ndarray, x_d: np.ndarray) -> np.ndarray:
     -------
     e : (6,) pose error (m, rad).
     """
-    return pose_error_into(_vector6(x), _vector6(x_d), np.empty(6))
+    out = np.empty(6)
+    pose_error_into(_vector6(x), _vector6(x_d), out)
+    return out
 
 
 def stack_reference(reference) -> np.ndarray:

@@ -8,8 +8,9 @@ with γ = ė + Λe (eq. 11), J_c the controlled rows of J, s(γ) = sgn(γ) or, w
 clip(γ/Φ, −1, 1), and c = ĝ (ANFC), the model's g (computed torque) or nothing (PID; the sliding mode is
 the same law with K_ε = K_s and K_I = 0). The Python controllers (:mod:`~momaslope.control.task_space`)
 and the compiled loop (:mod:`momaslope.sim.compiled_loop`) call these kernels alike, so the law exists
-once. They are Numba functions on float64/int64 arrays that write into caller-owned outputs; callable from
-Python too (with a few µs of dispatch per call).
+once. They are Numba kernels (:func:`momaslope._jit.kernel`: no reference counting, no allocation, no array
+returned) on float64/int64 arrays that write into caller-owned outputs; callable from Python too (with a few
+µs of dispatch per call).
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..model.compiled import task_space_force
 from ..model.kinematics import wrap_angle
 from ._nfs_kernels import nfs_adapt, nfs_value
@@ -115,17 +116,16 @@ PART_COMPENSATION, PART_SWITCHING, PART_PROPORTIONAL, PART_INTEGRAL, PART_FORCE 
 N_PARTS = 5
 
 
-@njit(cache=True)
+@kernel
 def pose_error_into(pose, pose_d, out):
     """e = x − x_d (6,) of eq. (11) into ``out``, the Euler-angle rows 3..5 wrapped to (−π, π]."""
     for i in range(6):
         out[i] = pose[i] - pose_d[i]
     for i in range(3, 6):
         out[i] = wrap_angle(out[i])
-    return out
 
 
-@njit(cache=True)
+@kernel
 def error_system(pose, x_dot, reference, lam, rows, errors, task):
     """Eq. (11) of Liu & Li: e = x − x_d, ė = ẋ − ẋ_d on all six rows; γ, ẋ_γ, ẍ_γ on the controlled rows.
 
@@ -155,7 +155,7 @@ def chi_size(blocks, *, n_zeta: int, n_q: int, n_task: int) -> int:
     return sum(sizes.get(block, n_task) for block in blocks)
 
 
-@njit(cache=True)
+@kernel
 def assemble_chi(blocks, zeta, zeta_dot, qdot, pose, x_dot, reference, task, rows, chi):
     """The NFS input χ: the blocks with codes ``blocks`` (int64, see :data:`CHI_BLOCK_CODES`), in order.
 
@@ -195,7 +195,7 @@ def assemble_chi(blocks, zeta, zeta_dot, qdot, pose, x_dot, reference, task, row
                 position += 1
 
 
-@njit(cache=True)
+@kernel
 def task_space_torque(jacobian, gains, gamma, integral, compensation, use_compensation, f_ext, use_force,
                       tau, parts):
     """Eq. (17): τ = J_cᵀ{c − K_ε s(γ) − K_P γ − K_I ∫γ} − JᵀF_ext, and optionally its parts.
@@ -258,7 +258,7 @@ def task_space_torque(jacobian, gains, gamma, integral, compensation, use_compen
                 parts[PART_FORCE, j] = -force
 
 
-@njit(cache=True)
+@kernel
 def _measured_errors(law, work, qdot, pose, jacobian, reference):
     """ẋ = Jq̇ (Remark 2) into ``work.x_dot``, then eq. (11) into ``work.errors`` and ``work.task``."""
     n_q = jacobian.shape[1]
@@ -270,7 +270,7 @@ def _measured_errors(law, work, qdot, pose, jacobian, reference):
     error_system(pose, work.x_dot, reference, law.gains.lam, law.gains.rows, work.errors, work.task)
 
 
-@njit(cache=True)
+@kernel
 def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_ext, use_force, integral, g,
                  nfs_mode, nfs_dt, integral_dt):
     """One evaluation of a task-space law: ẋ = Jq̇, eq. (11), χ and the NFS (eqs. 10, 19), eq. (17).
@@ -314,7 +314,7 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
     return ok
 
 
-@njit(cache=True)
+@kernel
 def model_compensation(params, model_work, law, work, zeta, qdot, pose, jacobian, reference, g):
     """Computed torque's c of eq. (17): g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eqs. (9), (12) into ``g``, with ẋ_γ, ẍ_γ of
     eq. (11) from the measured x, ẋ = Jq̇ and the reference, and (M̄, V̄, Ḡ) of the controller model

@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-__all__ = ["constraint_matrix", "platform_null_space", "platform_null_space_into", "zeta_dot_into", "null_space",
-           "null_space_dot"]
+from .._jit import kernel
+
+__all__ = ["constraint_matrix", "platform_null_space", "platform_null_space_entries", "platform_null_space_into",
+           "zeta_dot_into", "null_space", "null_space_dot"]
 
 
 def constraint_matrix(phi_m: float, *, wheel_radius: float, track: float) -> np.ndarray:
@@ -27,40 +28,39 @@ def constraint_matrix(phi_m: float, *, wheel_radius: float, track: float) -> np.
                      [s, -c, 0.0, 0.0, 0.0]])
 
 
-@njit(cache=True)
-def platform_null_space_into(phi_m, wheel_radius, track, out):
-    """S(ξ) of eq. (4), row-major into ``out`` (10,): ξ̇ = S(ξ)·[φ̇_L, φ̇_R]. The one definition of S,
-    used by :func:`platform_null_space`, the compiled plant and the compiled loop."""
+@kernel
+def platform_null_space_entries(phi_m, wheel_radius, track):
+    """S(ξ) of eq. (4) as a row-major tuple of its 10 entries: ξ̇ = S(ξ)·[φ̇_L, φ̇_R]. The one definition of
+    S, used by :func:`platform_null_space`, the compiled plant and the compiled loop."""
     c, s = math.cos(phi_m), math.sin(phi_m)
     half_r = 0.5 * wheel_radius
-    out[0] = half_r * c
-    out[1] = half_r * c
-    out[2] = half_r * s
-    out[3] = half_r * s
-    out[4] = -wheel_radius / track
-    out[5] = wheel_radius / track
-    out[6] = 1.0
-    out[7] = 0.0
-    out[8] = 0.0
-    out[9] = 1.0
-    return out
+    turn = wheel_radius / track
+    return (half_r * c, half_r * c, half_r * s, half_r * s, -wheel_radius / track, turn, 1.0, 0.0, 0.0, 1.0)
+
+
+@kernel
+def platform_null_space_into(phi_m, wheel_radius, track, out):
+    """S(ξ) of eq. (4), row-major into ``out`` (10,)."""
+    entries = platform_null_space_entries(phi_m, wheel_radius, track)
+    for k in range(10):
+        out[k] = entries[k]
 
 
 def platform_null_space(phi_m: float, *, wheel_radius: float, track: float) -> np.ndarray:
     """S(ξ) (5×2) of eq. (4): ξ̇ = S(ξ)·[φ̇_L, φ̇_R]."""
-    return platform_null_space_into(float(phi_m), float(wheel_radius), float(track), np.empty(10)).reshape(5, 2)
+    out = np.empty(10)
+    platform_null_space_into(float(phi_m), float(wheel_radius), float(track), out)
+    return out.reshape(5, 2)
 
 
-@njit(cache=True)
+@kernel
 def zeta_dot_into(zeta, qdot, wheel_radius, track, out):
     """ζ̇ = S̄(ζ)·q̇ of eq. (5) into ``out`` (n+5,): the platform rows from the wheel rates, then the joints."""
-    entries = np.empty(10)
-    platform_null_space_into(zeta[2], wheel_radius, track, entries)
+    entries = platform_null_space_entries(zeta[2], wheel_radius, track)
     for k in range(5):
         out[k] = entries[2 * k] * qdot[0] + entries[2 * k + 1] * qdot[1]
     for i in range(2, qdot.shape[0]):
         out[3 + i] = qdot[i]
-    return out
 
 
 def null_space(phi_m: float, n_joints: int, *, wheel_radius: float, track: float) -> np.ndarray:

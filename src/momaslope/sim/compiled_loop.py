@@ -22,8 +22,7 @@ import time as _time
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
-
+from .._jit import allocating, kernel
 from ..control.base import ControlOutput
 from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, control_step, make_law_workspace,
                            model_compensation)
@@ -120,7 +119,7 @@ def supports(controller, reference, disturbances: Disturbances, settings: Simula
     return unsupported_reason(controller, reference, disturbances, settings) is None
 
 
-@njit(cache=True)
+@kernel
 def _runaway(error, limits):
     norm = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
     if not norm <= limits[LIMIT_POSITION_M]:
@@ -129,7 +128,7 @@ def _runaway(error, limits):
     return not worst <= limits[LIMIT_ORIENTATION_RAD]
 
 
-@njit(cache=True)
+@kernel
 def _finite(values):
     for i in range(values.shape[0]):
         if not np.isfinite(values[i]):
@@ -137,21 +136,30 @@ def _finite(values):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _put(row, position, values, count):
     for i in range(count):
         row[position + i] = values[i]
     return position + count
 
 
-@njit(cache=True)
+@allocating
+def _condition_number(jacobian):
+    """cond(J) (2-norm), for the log-time check (LAPACK needs scratch: :func:`~momaslope._jit.allocating`)."""
+    return np.linalg.cond(jacobian)
+
+
+@allocating
 def _loop(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
           measures_force, model_params, model_work, integral, g, held, g_step, limits, log_state, log_values):
     """Run control steps ``begin`` ≤ k < ``end`` (k = plan.steps is the final sample), continuing a run whose
     first ``logged`` log rows are written; log rows hold [t, state | τ, τ_dist, F, x_d, ẋ_d, ẍ_d, ∫γ (before),
     c, 1/Σφ² of the last NFS evaluation, |Δĝ| of the last NFS update (``g_step``, carried between calls)].
     ``model_params``, ``model_work``: the controller model of a ``COMPENSATION_MODEL`` law (computed torque;
-    otherwise unused). Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``)."""
+    otherwise unused). Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``).
+
+    :func:`~momaslope._jit.allocating` (it allocates its scratch once per call of :data:`CHUNK_STEPS` steps);
+    every function it calls per step is a :func:`~momaslope._jit.kernel`, and the views it passes are made once."""
     n_q = law_work.tau.shape[0]
     n_zeta = n_q + 3
     m = integral.shape[0]
@@ -166,6 +174,7 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
     g_before = np.zeros(m)
     tau = law_work.tau
     error = law_work.errors[0]
+    zeta, qdot = state[:n_zeta], state[n_zeta:]  # views: the state is advanced in place
     noise, noise_step = disturbances.noise, disturbances.noise_step
     force, window = disturbances.force, disturbances.force_window
     for k in range(begin, end):
@@ -180,7 +189,6 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
             nfs_mode = NFS_ADAPT
         else:
             nfs_mode = NFS_HOLD
-        zeta, qdot = state[:n_zeta], state[n_zeta:]
         if nfs_mode == NFS_ADAPT:
             g_before[:] = g  # ĝ before the update, for |Δĝ|
         evaluate_segments(segments, segment_step, t, reference)
@@ -218,7 +226,7 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
             logged += 1
             # the log-time checks are repeated in Python on the recorded row (including cond(J))
             bad = not _finite(state)
-            singular = np.linalg.cond(jacobian) >= limits[LIMIT_CONDITION] if not bad else False
+            singular = _condition_number(jacobian) >= limits[LIMIT_CONDITION] if not bad else False
             if bad or singular or _runaway(error, limits):
                 return logged, STOP_AT_LOG_SAMPLE, k
             if final:
@@ -234,7 +242,7 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
     return logged, STOP_COMPLETED, end
 
 
-@njit(cache=True)
+@kernel
 def law_period(params, work, law, law_work, model_params, model_work, segments, segment_step, t, zeta, qdot,
                measured_force, use_force, integral, g, nfs_mode, nfs_dt, integral_dt, pose, jacobian, zeta_dot,
                reference):

@@ -14,7 +14,9 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit, vectorize
+from numba import vectorize
+
+from .._jit import kernel
 
 __all__ = ["BandLimitedWhiteNoise", "StepForce", "Disturbances", "paper_step_force", "sample_index",
            "disturbance_at"]
@@ -30,7 +32,7 @@ def sample_index(t, sample_time):
     return np.int64(math.floor(t / sample_time + _SAMPLE_INDEX_TOLERANCE))
 
 
-@njit(cache=True)
+@kernel
 def disturbance_at(t, noise, noise_step, force, force_window, tau_out, force_out):
     """τ_dist(t) and F_ext(t) into ``tau_out`` (n+2,) and ``force_out`` (6,): the held noise sample (clamped to
     the table; an empty table gives zeros) and the step force, on for force_window[0] ≤ t < force_window[1]."""

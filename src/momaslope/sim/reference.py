@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from ..model.kinematics import wrap_angle
 from ..reference import Reference
 from .trajectory import TaskTrajectory
@@ -20,7 +20,7 @@ from .trajectory import TaskTrajectory
 __all__ = ["SampledReference", "evaluate_segments"]
 
 
-@njit(cache=True)
+@kernel
 def evaluate_segments(coefficients, step, t, out):
     """x_d, ẋ_d, ẍ_d at ``t`` into ``out`` (3, 6) from quintic segments p(s) = Σ_k c_k s^k, s = (t − t_i)/h.
 
@@ -42,7 +42,6 @@ def evaluate_segments(coefficients, step, t, out):
         out[2, i] = (2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))) / (step * step)
     for i in range(3, 6):
         out[0, i] = wrap_angle(out[0, i])
-    return out
 
 
 class SampledReference:
@@ -87,7 +86,8 @@ class SampledReference:
 
     def reference(self, t: float) -> Reference:
         """The interpolated :class:`~momaslope.reference.Reference` at ``t`` in [0, duration_s]."""
-        out = evaluate_segments(self.coefficients, self.step_s, float(t), np.empty((3, 6)))
+        out = np.empty((3, 6))
+        evaluate_segments(self.coefficients, self.step_s, float(t), out)
         return Reference(pose=out[0], velocity=out[1], acceleration=out[2])
 
     __call__ = reference

@@ -20,9 +20,9 @@ The chain is a tree (the wheels and the arm branch off the platform joint). Join
 parents before children, one coordinate per joint (ζᵢ belongs to joint i). Joint type codes: 0, 1, 2 =
 prismatic along x, y, z of the joint frame; 3, 4, 5 = revolute about x, y, z.
 
-Data layout. The kernels take few, flat arrays, because Numba reference-counts every array passed to a
-call with an atomic operation (a namedtuple of many arrays passed to every helper makes the RK4 step several
-times slower).
+Data layout. The kernels take few, flat arrays. They are compiled without Numba's reference counting
+(:func:`momaslope._jit.kernel`), which would otherwise cost an atomic operation per array argument at every
+call.
 ``nj`` = n + 5 joints; rotations are stored row-major (9 values).
 
 * :class:`ModelParams` (read-only):
@@ -45,8 +45,9 @@ times slower).
 Package layout: :mod:`.layout` (the columns of the arrays below), :mod:`.kernels` (the Featherstone kernels),
 :mod:`.flatten` (:class:`CompiledModel`: Pinocchio's chain flattened into those arrays).
 
-Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns them, and
-allocates nothing. Kernels assume valid, C-contiguous float64 inputs of the right sizes (checked by the
+Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns nothing (a kernel
+without reference counting must not return an array: :mod:`momaslope._jit`), and allocates nothing — except
+:func:`task_space_force`, an ordinary ``njit`` function with a few small scratch arrays. Kernels assume valid, C-contiguous float64 inputs of the right sizes (checked by the
 :class:`CompiledModel` methods, not inside the kernels). A compiled caller passes the two namedtuples as
 ordinary arguments::
 

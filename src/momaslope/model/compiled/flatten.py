@@ -172,42 +172,56 @@ class CompiledModel:
     def mass_matrix(self, zeta) -> np.ndarray:
         """M(ζ) ((n+5)×(n+5)) of eq. (6)."""
         zeta = self._vector(zeta, self.n_zeta, "zeta")
-        return mass_matrix(self.params, self.work, zeta, np.empty((self.n_zeta, self.n_zeta)))
+        out = np.empty((self.n_zeta, self.n_zeta))
+        mass_matrix(self.params, self.work, zeta, out)
+        return out
 
     def bias(self, zeta, zeta_dot, acceleration) -> np.ndarray:
         """M(ζ)·a + V(ζ, ζ̇)ζ̇ + G(ζ) (n+5,) of eq. (6)."""
         n = self.n_zeta
-        return bias(self.params, self.work, self._vector(zeta, n, "zeta"), self._vector(zeta_dot, n, "zeta_dot"),
-                    self._vector(acceleration, n, "acceleration"), np.empty(n))
+        out = np.empty(n)
+        bias(self.params, self.work, self._vector(zeta, n, "zeta"), self._vector(zeta_dot, n, "zeta_dot"),
+             self._vector(acceleration, n, "acceleration"), out)
+        return out
 
     def forward_dynamics(self, zeta, qdot, tau, f_ext=None) -> np.ndarray:
         """q̈ (n+2,) of eq. (7); ``f_ext`` (6,) or None."""
-        return forward_dynamics(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
-                                self._vector(qdot, self.n_q, "qdot"), self._vector(tau, self.n_q, "tau"),
-                                self._force(f_ext), np.empty(self.n_q))
+        out = np.empty(self.n_q)
+        forward_dynamics(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
+                         self._vector(qdot, self.n_q, "qdot"), self._vector(tau, self.n_q, "tau"),
+                         self._force(f_ext), out)
+        return out
 
     def plant_rate(self, state, tau, f_ext=None) -> np.ndarray:
         """[S̄q̇, q̈] (2n+7,) for state = [ζ, q̇]."""
-        return plant_rate(self.params, self.work, self._vector(state, self.n_state, "state"),
-                          self._vector(tau, self.n_q, "tau"), self._force(f_ext), np.empty(self.n_state))
+        out = np.empty(self.n_state)
+        plant_rate(self.params, self.work, self._vector(state, self.n_state, "state"),
+                   self._vector(tau, self.n_q, "tau"), self._force(f_ext), out)
+        return out
 
     def rk4_step(self, state, tau, f_ext, dt: float) -> np.ndarray:
         """The state after one RK4 step of ``dt`` s (τ, F_ext held; ``f_ext`` may be None)."""
-        return rk4_step(self.params, self.work, self._vector(state, self.n_state, "state"),
-                        self._vector(tau, self.n_q, "tau"), self._force(f_ext), float(dt), np.empty(self.n_state))
+        out = np.empty(self.n_state)
+        rk4_step(self.params, self.work, self._vector(state, self.n_state, "state"),
+                 self._vector(tau, self.n_q, "tau"), self._force(f_ext), float(dt), out)
+        return out
 
     def semi_implicit_euler_step(self, state, tau, f_ext, dt: float) -> np.ndarray:
         """The state after one semi-implicit Euler step of ``dt`` s (τ, F_ext held; ``f_ext`` may be None)."""
-        return semi_implicit_euler_step(self.params, self.work, self._vector(state, self.n_state, "state"),
-                                        self._vector(tau, self.n_q, "tau"), self._force(f_ext), float(dt),
-                                        np.empty(self.n_state))
+        out = np.empty(self.n_state)
+        semi_implicit_euler_step(self.params, self.work, self._vector(state, self.n_state, "state"),
+                                 self._vector(tau, self.n_q, "tau"), self._force(f_ext), float(dt), out)
+        return out
 
     def pose_and_jacobian(self, zeta) -> tuple[np.ndarray, np.ndarray]:
         """(x (6,), J (6×(n+2))) of eqs. (1), (2), (5)."""
-        return pose_and_jacobian(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"), np.empty(6),
-                                 np.empty((6, self.n_q)))
+        pose, jacobian = np.empty(6), np.empty((6, self.n_q))
+        pose_and_jacobian(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"), pose, jacobian)
+        return pose, jacobian
 
     def jacobian_dot_times_qdot(self, zeta, qdot) -> np.ndarray:
         """J̇q̇ (6,)."""
-        return jacobian_dot_times_qdot(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
-                                       self._vector(qdot, self.n_q, "qdot"), np.empty(6))
+        out = np.empty(6)
+        jacobian_dot_times_qdot(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
+                                self._vector(qdot, self.n_q, "qdot"), out)
+        return out

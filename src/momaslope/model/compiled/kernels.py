@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from ..._jit import allocating, kernel
 
 from ..constraints import platform_null_space_into
 from .layout import *  # noqa: F401,F403  (the column constants the kernels index with)
@@ -17,13 +17,13 @@ __all__ = ["mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", 
 
 
 # ---------------------------------------------------------------------------------------------- helpers
-@njit(cache=True)
+@kernel
 def _null_space(constants, system, phi_m):
     """S(ξ) (5×2) of eq. (4), row-major into system[S_NULL:]."""
     platform_null_space_into(phi_m, constants[C_WHEEL_RADIUS], constants[C_TRACK], system[S_NULL:S_NULL + 10])
 
 
-@njit(cache=True)
+@kernel
 def _zeta_rates(constants, joints, system, state, nz):
     """S(ξ), ζ̇ = S̄q̇ and dS̄/dt·q̇ (eq. 5) for state = [ζ, q̇]; ζ̇ into W_ZETA_DOT, dS̄/dt·q̇ into W_ZETA_ACC."""
     phi_m = state[2]
@@ -42,7 +42,7 @@ def _zeta_rates(constants, joints, system, state, nz):
     joints[1, W_ZETA_ACC] = math.cos(phi_m) * wheel
 
 
-@njit(cache=True)
+@kernel
 def _placements(joint_index, joint_data, joints, zeta, with_inertia):
     """ᴼMᵢ = ᴼM_λ·placementᵢ·jointᵢ(ζᵢ), ᴼSᵢ and (``with_inertia``) the body inertias in S, for every joint.
 
@@ -130,7 +130,7 @@ def _placements(joint_index, joint_data, joints, zeta, with_inertia):
             joints[i, W_FIRST_MOMENT + a] += m * joints[i, W_TRANSLATION + a]
 
 
-@njit(cache=True)
+@kernel
 def _motion(joint_index, constants, joints, gravity_sign):
     """vᵢ = v_λ + Sᵢζ̇ᵢ, aᵢ = a_λ + Sᵢζ̈ᵢ + vᵢ×(Sᵢζ̇ᵢ), with a_root = (−gravity_sign·g, 0)."""
     for i in range(joint_index.shape[0]):
@@ -164,7 +164,7 @@ def _motion(joint_index, constants, joints, gravity_sign):
         joints[i, W_ACCELERATION + 5] += wx * my - wy * mx
 
 
-@njit(cache=True)
+@kernel
 def _forces(joint_index, joint_data, joints):
     """fᵢ = Iᵢaᵢ + vᵢ ×* (Iᵢvᵢ), then backwards f_λ += fᵢ and τᵢ = Sᵢᵀfᵢ into W_BIAS.
 
@@ -207,7 +207,7 @@ def _forces(joint_index, joint_data, joints):
                 joints[lam, W_FORCE + a] += joints[i, W_FORCE + a]
 
 
-@njit(cache=True)
+@kernel
 def _crba(joint_index, joint_data, joints):
     """M(ζ) rows into W_MASS: Iᶜᵢ = Iᵢ + Σ Iᶜ_children, M_ji = M_ij = Sⱼᵀ Iᶜᵢ Sᵢ for j ⪯ i, else 0."""
     nj = joint_index.shape[0]
@@ -252,7 +252,7 @@ def _crba(joint_index, joint_data, joints):
                 joints[lam, W_COMPOSITE_INERTIA + a] += joints[i, W_COMPOSITE_INERTIA + a]
 
 
-@njit(cache=True)
+@kernel
 def _end_effector(joint_index, constants, joints, system):
     """Pose x (eqs. 1, 2) into system[S_POSE:], ∂x/∂ζ into W_GRADIENT and J = ∂x/∂ζ·S̄ into W_JACOBIAN.
 
@@ -325,7 +325,7 @@ def _end_effector(joint_index, constants, joints, system):
             joints[col, W_JACOBIAN + a] = joints[col + 3, W_GRADIENT + a]
 
 
-@njit(cache=True)
+@kernel
 def _has_force(f_ext):
     for a in range(6):
         if f_ext[a] != 0.0:
@@ -333,7 +333,7 @@ def _has_force(f_ext):
     return False
 
 
-@njit(cache=True)
+@kernel
 def _forward_dynamics(joint_index, joint_data, constants, joints, system, state, tau, f_ext, out, offset,
                       placed=False):
     """Eq. (7) for state = [ζ, q̇]: q̈ into out[offset:offset + nq]; ζ̇ = S̄q̇ left in W_ZETA_DOT. ``placed``:
@@ -405,7 +405,7 @@ def _forward_dynamics(joint_index, joint_data, constants, joints, system, state,
         out[offset + i] = total / joints[i, red + i]
 
 
-@njit(cache=True)
+@kernel
 def _load_state(buffer, zeta, qdot):
     nz = zeta.shape[0]
     for i in range(nz):
@@ -415,7 +415,7 @@ def _load_state(buffer, zeta, qdot):
 
 
 # ---------------------------------------------------------------------------------------------- kernels
-@njit(cache=True)
+@kernel
 def mass_matrix(params, work, zeta, out):
     """M(ζ) ((n+5)×(n+5)) of eq. (6) by CRBA into ``out``; symmetric positive definite (kg, kg·m, kg·m²)."""
     joint_index, joint_data, joints = params.joint_index, params.joint_data, work.joints
@@ -425,10 +425,9 @@ def mass_matrix(params, work, zeta, out):
     for i in range(nz):
         for j in range(nz):
             out[i, j] = joints[i, W_MASS + j]
-    return out
 
 
-@njit(cache=True)
+@kernel
 def bias(params, work, zeta, zeta_dot, acceleration, out):
     """M(ζ)·a + V(ζ, ζ̇)ζ̇ + G(ζ) (n+5,) of eq. (6) by RNEA into ``out`` (N, N·m), as ``pin.rnea``."""
     joint_index, joint_data, joints = params.joint_index, params.joint_data, work.joints
@@ -440,10 +439,9 @@ def bias(params, work, zeta, zeta_dot, acceleration, out):
     _forces(joint_index, joint_data, joints)
     for i in range(zeta.shape[0]):
         out[i] = joints[i, W_BIAS]
-    return out
 
 
-@njit(cache=True)
+@kernel
 def forward_dynamics(params, work, zeta, qdot, tau, f_ext, out):
     """q̈ (n+2,) of eq. (7) into ``out`` (rad/s²), as :meth:`SlopeModel.forward_dynamics`.
 
@@ -454,10 +452,9 @@ def forward_dynamics(params, work, zeta, qdot, tau, f_ext, out):
     _load_state(buffer, zeta, qdot)
     _forward_dynamics(params.joint_index, params.joint_data, params.constants, work.joints, work.system, buffer,
                       tau, f_ext, out, 0)
-    return out
 
 
-@njit(cache=True)
+@kernel
 def plant_rate(params, work, state, tau, f_ext, out):
     """d/dt [ζ, q̇] = [S̄q̇, q̈] (2n+7,) into ``out`` (not aliasing ``state``) for state = [ζ, q̇]: the RK4
     right-hand side."""
@@ -467,10 +464,9 @@ def plant_rate(params, work, state, tau, f_ext, out):
                       f_ext, out, nz)
     for i in range(nz):
         out[i] = joints[i, W_ZETA_DOT]
-    return out
 
 
-@njit(cache=True)
+@kernel
 def semi_implicit_euler_step(params, work, state, tau, f_ext, dt, out, placed=False):
     """One semi-implicit (symplectic) Euler step of ``dt`` (s), τ and F_ext held; ``out`` may be ``state``:
 
@@ -492,10 +488,9 @@ def semi_implicit_euler_step(params, work, state, tau, f_ext, dt, out, placed=Fa
         out[k] = state[k] + dt * (system[S_NULL + 2 * k] * q0 + system[S_NULL + 2 * k + 1] * q1)
     for i in range(5, nz):
         out[i] = state[i] + dt * out[nz + i - 3]
-    return out
 
 
-@njit(cache=True)
+@kernel
 def rk4_step(params, work, state, tau, f_ext, dt, out, placed=False):
     """One classical RK4 step of ``dt`` (s) of the plant with τ and F_ext held; ``out`` may be ``state``.
     ``placed``: see :func:`plant_step` (it applies to the first stage, at ``state``)."""
@@ -519,14 +514,13 @@ def rk4_step(params, work, state, tau, f_ext, dt, out, placed=False):
     sixth = dt / 6.0
     for i in range(n):
         out[i] = state[i] + sixth * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i] + stages[3, i])
-    return out
 
 
 #: Plant integrators of :func:`plant_step` (see :class:`momaslope.sim.simulator.IntegrationMethod`).
 METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER = 0, 1
 
 
-@njit(cache=True)
+@kernel
 def plant_step(params, work, state, tau, f_ext, dt, method, placed, out):
     """One plant step of ``dt`` (s) with ``method`` (``METHOD_RK4`` or ``METHOD_SEMI_IMPLICIT_EULER``).
 
@@ -535,11 +529,12 @@ def plant_step(params, work, state, tau, f_ext, dt, method, placed, out):
     the controller's pose and Jacobian there saves the placements of the first forward dynamics (the
     result is bit for bit the same)."""
     if method == METHOD_SEMI_IMPLICIT_EULER:
-        return semi_implicit_euler_step(params, work, state, tau, f_ext, dt, out, placed)
-    return rk4_step(params, work, state, tau, f_ext, dt, out, placed)
+        semi_implicit_euler_step(params, work, state, tau, f_ext, dt, out, placed)
+    else:
+        rk4_step(params, work, state, tau, f_ext, dt, out, placed)
 
 
-@njit(cache=True)
+@kernel
 def _kinematics(params, work, zeta, pose_out, jacobian_out, with_inertia):
     joint_index, constants, joints, system = params.joint_index, params.constants, work.joints, work.system
     _null_space(constants, system, zeta[2])
@@ -549,27 +544,26 @@ def _kinematics(params, work, zeta, pose_out, jacobian_out, with_inertia):
         pose_out[a] = system[S_POSE + a]
         for b in range(jacobian_out.shape[1]):
             jacobian_out[a, b] = joints[b, W_JACOBIAN + a]
-    return pose_out, jacobian_out
 
 
-@njit(cache=True)
+@kernel
 def pose_and_jacobian(params, work, zeta, pose_out, jacobian_out):
     """x (6,) in B (m, rad; eqs. 1, 2) and J = ∂x/∂ζ·S̄ (6×(n+2), eq. 5) into the two outputs.
 
     The Euler rows of J are E(φ, θ)⁻¹·ᴮω-rows, singular at sin θ = 0.
     """
-    return _kinematics(params, work, zeta, pose_out, jacobian_out, False)
+    _kinematics(params, work, zeta, pose_out, jacobian_out, False)
 
 
-@njit(cache=True)
+@kernel
 def kinematics_at(params, work, zeta, pose_out, jacobian_out):
     """:func:`pose_and_jacobian`, leaving in ``work`` everything a following forward dynamics at the same ζ
     needs from the kinematics (placements with the body inertias, the end-effector Jacobian), for
     :func:`plant_step` with ``placed=True``."""
-    return _kinematics(params, work, zeta, pose_out, jacobian_out, True)
+    _kinematics(params, work, zeta, pose_out, jacobian_out, True)
 
 
-@njit(cache=True)
+@kernel
 def _end_effector_acceleration(joint_index, constants, joints, system, out):
     """ẍ (6,) of the end-effector for the joint rates in W_ZETA_DOT (ζ̇) and W_ZETA_ACC (ζ̈), without gravity:
     ẍ = (∂x/∂ζ)ζ̈ + (∂²x/∂ζ²)(ζ̇, ζ̇). Needs :func:`_placements` and :func:`_end_effector` at ζ.
@@ -613,10 +607,9 @@ def _end_effector_acceleration(joint_index, constants, joints, system, out):
     out[3] = ez - ct * psi_acc
     out[4] = -sp * ex + cp * ey
     out[5] = psi_acc
-    return out
 
 
-@njit(cache=True)
+@kernel
 def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
     """J̇q̇ (6,) into ``out``, so that ẍ = Jq̈ + J̇q̇ (m/s², rad/s²): the end-effector's acceleration at q̈ = 0
     (ζ̇ = S̄q̇, ζ̈ = dS̄/dt·q̇, no gravity)."""
@@ -627,10 +620,10 @@ def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
     _zeta_rates(constants, joints, system, buffer, nz)
     _placements(joint_index, params.joint_data, joints, zeta, False)
     _end_effector(joint_index, constants, joints, system)
-    return _end_effector_acceleration(joint_index, constants, joints, system, out)
+    _end_effector_acceleration(joint_index, constants, joints, system, out)
 
 
-@njit(cache=True)
+@kernel
 def _lu_factor(a, pivots):
     """In-place LU factorisation with partial pivoting, P·A = L·U (L unit lower, both stored in ``a``).
     Returns False if a pivot is exactly zero."""
@@ -656,7 +649,7 @@ def _lu_factor(a, pivots):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _lu_solve(a, pivots, b):
     """b ← A⁻¹b in place, with ``a``, ``pivots`` from :func:`_lu_factor`."""
     n = a.shape[0]
@@ -673,7 +666,7 @@ def _lu_solve(a, pivots, b):
         b[i] /= a[i, i]
 
 
-@njit(cache=True)
+@kernel
 def _lu_solve_transposed(a, pivots, b):
     """b ← A⁻ᵀb in place (Aᵀ = UᵀLᵀP), with ``a``, ``pivots`` from :func:`_lu_factor`."""
     n = a.shape[0]
@@ -690,7 +683,7 @@ def _lu_solve_transposed(a, pivots, b):
             b[k], b[p] = b[p], b[k]
 
 
-@njit(cache=True)
+@allocating
 def task_space_force(params, work, zeta, qdot, jacobian, rows, x_dot_star, x_ddot_star, out):
     """τ̄ = M̄ẍ* + V̄ẋ* + Ḡ (m,) of eq. (9) into ``out``: the task force of a square J_c = J[rows] (m = n+2)
     at (ζ, q̇) for a task velocity ẋ* and acceleration ẍ* (computed torque's g of eq. 12 with ẋ_γ, ẍ_γ).
