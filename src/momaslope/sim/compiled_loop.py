@@ -158,20 +158,30 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
     ``model_params``, ``model_work``: the controller model of a ``COMPENSATION_MODEL`` law (computed torque;
     otherwise unused). Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``).
 
-    :func:`~momaslope._jit.allocating` (it allocates its scratch once per call of :data:`CHUNK_STEPS` steps);
-    every function it calls per step is a :func:`~momaslope._jit.kernel`, and the views it passes are made once."""
+    Allocates the per-step scratch once per call (of up to :data:`CHUNK_STEPS` steps) and runs the steps in
+    :func:`_steps`, a :func:`~momaslope._jit.kernel` like everything it calls per step."""
+    n_q = law_work.tau.shape[0]
+    m = integral.shape[0]
+    scratch = (np.zeros(6), np.zeros(6), np.zeros(6), np.zeros((6, n_q)), np.zeros(n_q + 3), np.zeros(n_q),
+               np.zeros(n_q), np.zeros((3, 6)), np.zeros(m), np.zeros(m))
+    return _steps(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law,
+                  law_work, measures_force, model_params, model_work, integral, g, held, g_step, limits, log_state,
+                  log_values, scratch)
+
+
+@kernel
+def _steps(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
+           measures_force, model_params, model_work, integral, g, held, g_step, limits, log_state, log_values,
+           scratch):
+    """The steps of :func:`_loop`, with its arguments and ``scratch`` = (x, measured F_ext, F_ext now, J, ζ̇,
+    τ_dist, τ + τ_dist, reference (3, 6), ∫γ before the step, ĝ before the update)."""
     n_q = law_work.tau.shape[0]
     n_zeta = n_q + 3
     m = integral.shape[0]
     dt = plan.period / plan.substeps
     wheel_radius, track = params.constants[C_WHEEL_RADIUS], params.constants[C_TRACK]
-    pose, measured, force_now = np.zeros(6), np.zeros(6), np.zeros(6)
-    jacobian = np.zeros((6, n_q))
-    zeta_dot = np.zeros(n_zeta)
-    tau_dist, tau_total = np.zeros(n_q), np.zeros(n_q)
-    reference = np.zeros((3, 6))
-    integral_before = np.zeros(m)
-    g_before = np.zeros(m)
+    pose, measured, force_now, jacobian, zeta_dot, tau_dist, tau_total, reference, integral_before, g_before = \
+        scratch
     tau = law_work.tau
     error = law_work.errors[0]
     zeta, qdot = state[:n_zeta], state[n_zeta:]  # views: the state is advanced in place
@@ -181,16 +191,16 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
         t = k * plan.period
         final = k == plan.steps
         disturbance_at(t, noise, noise_step, force, window, tau_dist, measured)
-        integral_before[:] = integral
+        _put(integral_before, 0, integral, m)
         if final:
             nfs_mode = NFS_EVALUATE
-            held[:] = g  # the ĝ held for the next control period; the final sample evaluates afresh
+            _put(held, 0, g, m)  # the ĝ held for the next control period; the final sample evaluates afresh
         elif (plan.first_call + k) % plan.update_every == 0:
             nfs_mode = NFS_ADAPT
         else:
             nfs_mode = NFS_HOLD
         if nfs_mode == NFS_ADAPT:
-            g_before[:] = g  # ĝ before the update, for |Δĝ|
+            _put(g_before, 0, g, m)  # ĝ before the update, for |Δĝ|
         evaluate_segments(segments, segment_step, t, reference)
         kinematics_at(params, work, zeta, pose, jacobian)  # also the placements of the first plant stage
         zeta_dot_into(zeta, qdot, wheel_radius, track, zeta_dot)
@@ -208,7 +218,7 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
             disturbance_at(t if final else t + 0.5 * dt, noise, noise_step, force, window, tau_dist, force_now)
             row = log_values[logged]
             log_state[logged, 0] = t
-            log_state[logged, 1:] = state
+            _put(log_state[logged], 1, state, state.shape[0])
             position = _put(row, 0, tau, n_q)
             position = _put(row, position, tau_dist, n_q)
             position = _put(row, position, force_now, 6)

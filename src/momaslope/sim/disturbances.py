@@ -41,7 +41,8 @@ def disturbance_at(t, noise, noise_step, force, force_window, tau_out, force_out
         for i in range(tau_out.shape[0]):
             tau_out[i] = noise[index, i]
     else:
-        tau_out[:] = 0.0
+        for i in range(tau_out.shape[0]):
+            tau_out[i] = 0.0
     on = force_window[0] <= t and t < force_window[1]
     for i in range(6):
         force_out[i] = force[i] if on else 0.0
