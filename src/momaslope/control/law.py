@@ -25,7 +25,8 @@ from ..model.kinematics import wrap_angle
 from ._nfs_kernels import nfs_adapt, nfs_value
 
 __all__ = ["LawGains", "CompiledLaw", "LawWorkspace", "make_law_workspace", "control_step",
-           "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "COMPENSATION_MODEL", "model_compensation", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
+           "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "COMPENSATION_MODEL", "model_compensation", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE",
+           "NFS_HOLD_WITHOUT_CHI", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
            "BLOCK_X", "BLOCK_X_DOT", "BLOCK_X_D", "BLOCK_X_D_DOT", "BLOCK_X_D_DDOT", "BLOCK_X_GAMMA_DOT",
            "BLOCK_X_GAMMA_DDOT", "PART_COMPENSATION", "PART_SWITCHING", "PART_PROPORTIONAL", "PART_INTEGRAL",
            "PART_FORCE", "N_PARTS", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
@@ -55,8 +56,9 @@ class LawGains(NamedTuple):
 COMPENSATION_NONE, COMPENSATION_GIVEN, COMPENSATION_NFS, COMPENSATION_MODEL = 0, 1, 2, 3
 
 #: What :func:`control_step` does with the NFS this period: hold the last ĝ, evaluate and adapt (one Euler
-#: step of eq. 19), or evaluate only.
-NFS_HOLD, NFS_ADAPT, NFS_EVALUATE = 0, 1, 2
+#: step of eq. 19), evaluate only, or hold ĝ without assembling χ (for a caller that never reads χ between
+#: updates: the compiled loop).
+NFS_HOLD, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD_WITHOUT_CHI = 0, 1, 2, 3
 
 
 class CompiledLaw(NamedTuple):
@@ -282,10 +284,11 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
     reference : (3, 6) x_d, ẋ_d, ẍ_d. f_ext : (6,) measured F_ext, applied if ``use_force`` and the law
         measures the force.
     integral : (m,) ∫γ, read (before the step) and advanced by ``integral_dt``·γ (0: not advanced).
-    g : (m,) the compensation c: with ``COMPENSATION_NFS`` ĝ, overwritten unless ``nfs_mode`` is
-        ``NFS_HOLD`` (χ is assembled into ``work.chi`` in every mode); with ``COMPENSATION_GIVEN`` read as given; ignored with ``COMPENSATION_NONE``.
-    nfs_mode : ``NFS_HOLD``, ``NFS_ADAPT`` (Euler step of ``nfs_dt`` s, gradients before the step) or
-        ``NFS_EVALUATE``.
+    g : (m,) the compensation c: with ``COMPENSATION_NFS`` ĝ, overwritten unless ``nfs_mode`` holds it
+        (χ is assembled into ``work.chi`` in every mode but ``NFS_HOLD_WITHOUT_CHI``); with
+        ``COMPENSATION_GIVEN`` read as given; ignored with ``COMPENSATION_NONE``.
+    nfs_mode : ``NFS_HOLD``, ``NFS_ADAPT`` (Euler step of ``nfs_dt`` s, gradients before the step),
+        ``NFS_EVALUATE`` or ``NFS_HOLD_WITHOUT_CHI``.
 
     Returns
     -------
@@ -295,7 +298,7 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
     _measured_errors(law, work, qdot, pose, jacobian, reference)
     gamma = work.task[TASK_GAMMA]
     ok = True
-    if law.compensation == COMPENSATION_NFS:
+    if law.compensation == COMPENSATION_NFS and nfs_mode != NFS_HOLD_WITHOUT_CHI:
         assemble_chi(law.chi_blocks, zeta, zeta_dot, qdot, pose, work.x_dot, reference, work.task, rows,
                      work.chi)
         if nfs_mode == NFS_HOLD:

@@ -24,8 +24,8 @@ from typing import NamedTuple
 import numpy as np
 from .._jit import allocating, kernel
 from ..control.base import ControlOutput
-from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, control_step, make_law_workspace,
-                           model_compensation)
+from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD_WITHOUT_CHI, control_step,
+                           make_law_workspace, model_compensation)
 from ..errors import SimulationDiverged
 from ..model.compiled import (C_TRACK, C_WHEEL_RADIUS, METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, CompiledModel,
                               kinematics_at, plant_step, pose_and_jacobian)
@@ -198,7 +198,7 @@ def _steps(params, work, state, plan, begin, end, logged, segments, segment_step
         elif (plan.first_call + k) % plan.update_every == 0:
             nfs_mode = NFS_ADAPT
         else:
-            nfs_mode = NFS_HOLD
+            nfs_mode = NFS_HOLD_WITHOUT_CHI  # χ is rebuilt in Python for the logged samples
         if nfs_mode == NFS_ADAPT:
             _put(g_before, 0, g, m)  # ĝ before the update, for |Δĝ|
         evaluate_segments(segments, segment_step, t, reference)
