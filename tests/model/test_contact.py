@@ -229,3 +229,12 @@ def test_force_angle_sign_matches_the_opposite_normal_force(robot, rng):
         assert (state.force_angle > 0) == bool(np.all(state.normal > 0))
         signs_seen.update(np.sign(opposite))
     assert signs_seen == {-1.0, 1.0}   # both cases were exercised
+
+
+def test_the_small_cross_product_is_numpys_bit_for_bit(rng):
+    """contact._cross replaces np.cross in the per-sample contact code: the same bits, over 13 decades."""
+    from momaslope.model.contact import _cross
+    for _ in range(2000):
+        a = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
+        b = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
+        assert np.array_equal(_cross(a, b), np.cross(a, b))

@@ -219,6 +219,20 @@ def test_sample_agrees_with_pointwise_reference(model30):
             np.linalg.cond(model30.jacobian(trajectory.joint_state(t)[0])))
 
 
+def test_reference_equals_the_pinocchio_kinematics(model30):
+    """x_d, ẋ_d, ẍ_d come from the compiled kinematics; the Pinocchio path of SlopeModel (an independent
+    implementation) gives the same to round-off at every time of a turning, climbing run."""
+    trajectory = TaskTrajectory.from_parameters(model30, simple_parameters())
+    for t in np.linspace(0.0, 5.0, 23):
+        zeta, qdot, qddot = trajectory.joint_state(t)
+        jacobian = model30.jacobian(zeta)
+        reference = trajectory.reference(t)
+        np.testing.assert_allclose(reference.pose, model30.pose(zeta), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(reference.velocity, jacobian @ qdot, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(reference.acceleration,
+                                   jacobian @ qddot + model30.jacobian_dot(zeta, qdot) @ qdot, rtol=0, atol=1e-11)
+
+
 # ----------------------------------------------------------------------------------- paper default
 def test_paper_trajectory_is_far_from_singularities(paper):
     samples = paper.sample(np.linspace(0.0, paper.duration_s, 1201))

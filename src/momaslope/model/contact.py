@@ -80,6 +80,12 @@ class ContactState:
     tau: np.ndarray
 
 
+def _cross(a, b) -> np.ndarray:
+    """a × b for two 3-vectors, as ``np.cross`` computes it (same operations, same bits), without its
+    general-shape machinery (~20× its cost for one pair: it was most of the contact post-processing)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def contact_points(zeta: np.ndarray, *, track: float, caster_offset: float) -> np.ndarray:
     """(3, 3) contact points [left, right, caster] in the slope frame S, on the surface z_S = 0 (m)."""
     rotation = rot_z(zeta[2])
@@ -133,7 +139,7 @@ def slope_wrench(model, zeta: np.ndarray, zeta_dot: np.ndarray, zeta_ddot: np.nd
                                np.asarray(zeta_ddot, dtype=float))
     else:
         force, moment, point = external
-        world_force = pin.Force(force, moment + np.cross(point, force))  # about O_S
+        world_force = pin.Force(force, moment + _cross(point, force))  # about O_S
         joint = pin_model.frames[model.end_effector_frame].parentJoint
         forces = [pin.Force.Zero() for _ in range(pin_model.njoints)]
         forces[joint] = data.oMi[joint].actInv(world_force)
@@ -195,7 +201,7 @@ def force_angle_measure(points: np.ndarray, center_of_mass: np.ndarray, force: n
     """
     # Order the triangle counter-clockwise seen from +Z_S, so the interior is left of each axis.
     order = [0, 1, 2]
-    normal = np.cross(points[1] - points[0], points[2] - points[0])
+    normal = _cross(points[1] - points[0], points[2] - points[0])
     if normal[2] < 0:
         order = [1, 0, 2]
     betas, angles = np.empty(3), np.empty(3)
@@ -208,14 +214,14 @@ def force_angle_measure(points: np.ndarray, center_of_mass: np.ndarray, force: n
         lever = projector @ (end - center_of_mass)          # l_i: COM → axis, perpendicular
         lever_norm = np.linalg.norm(lever)
         lever_unit = lever / lever_norm
-        f_star = projector @ force + np.cross(lever_unit, np.outer(axis, axis) @ moment) / lever_norm
+        f_star = projector @ force + _cross(lever_unit, np.outer(axis, axis) @ moment) / lever_norm
         f_norm = np.linalg.norm(f_star)
         if f_norm == 0.0:
             angles[axis_index] = betas[axis_index] = 0.0
             continue
         f_unit = f_star / f_norm
         angle = math.acos(float(np.clip(np.dot(f_unit, lever_unit), -1.0, 1.0)))
-        sign = 1.0 if np.dot(np.cross(lever_unit, f_unit), axis) >= 0.0 else -1.0
+        sign = 1.0 if np.dot(_cross(lever_unit, f_unit), axis) >= 0.0 else -1.0
         distance = np.linalg.norm(-lever + np.dot(lever, f_unit) * f_unit)
         angles[axis_index] = sign * angle
         betas[axis_index] = sign * angle * distance * f_norm
@@ -242,7 +248,7 @@ def contact_forces(model, zeta: np.ndarray, qdot: np.ndarray, qddot: np.ndarray,
     center_of_mass = pin.centerOfMass(model.pin_model, model.pin_data, zeta).copy()
     points = contact_points(zeta, track=platform.track, caster_offset=platform.caster_offset)
     ground_point = np.array([zeta[0], zeta[1], 0.0])
-    moment = moment_origin - np.cross(ground_point, force)   # about P
+    moment = moment_origin - _cross(ground_point, force)   # about P
     rotation = rot_z(zeta[2])
     force_m, moment_m = rotation.T @ force, rotation.T @ moment
     normal = resolve_normal_forces(force_m[2], moment_m[0], moment_m[1], track=platform.track,
@@ -265,7 +271,7 @@ def contact_forces(model, zeta: np.ndarray, qdot: np.ndarray, qddot: np.ndarray,
     else:
         zmp = np.full(2, math.nan)
     margin = zmp_margin(zmp, points[:, :2])
-    moment_com = moment_origin - np.cross(center_of_mass, force)
+    moment_com = moment_origin - _cross(center_of_mass, force)
     measure, angles = force_angle_measure(points, center_of_mass, -force, -moment_com)
     return ContactState(normal=normal, tangential=tangential, friction_demand=demand, zmp=zmp,
                         zmp_margin=margin, force_angle=measure, force_angles=angles, force=force,
