@@ -24,7 +24,7 @@ import timeit
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from momaslope._jit import allocating  # njit(cache=True) whose cache is cleared when the package changes
 
 from momaslope import SlopeModel, load_robot
 from momaslope.model.compiled import CompiledModel, forward_dynamics, pose_and_jacobian, rk4_step
@@ -38,7 +38,7 @@ DT = 1e-5
 TARGET_RK4_US = 10.0
 
 
-@njit(cache=True)
+@allocating
 def _loop_forward_dynamics(params, work, zeta, qdot, tau, f_ext, n_calls):
     qddot = np.empty(qdot.shape[0])
     checksum = 0.0
@@ -50,7 +50,7 @@ def _loop_forward_dynamics(params, work, zeta, qdot, tau, f_ext, n_calls):
     return checksum
 
 
-@njit(cache=True)
+@allocating
 def _loop_pose_and_jacobian(params, work, zeta, n_calls):
     pose = np.empty(6)
     jacobian = np.empty((6, zeta.shape[0] - 3))
@@ -62,7 +62,7 @@ def _loop_pose_and_jacobian(params, work, zeta, n_calls):
     return checksum
 
 
-@njit(cache=True)
+@allocating
 def _loop_rk4(params, work, state, tau, f_ext, dt, n_calls):
     for _ in range(n_calls):
         rk4_step(params, work, state, tau, f_ext, dt, state)

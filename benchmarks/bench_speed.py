@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from momaslope._jit import allocating  # njit(cache=True) whose cache is cleared when the package changes
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import RESULTS, header, record  # noqa: E402
@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DT = 1e-5
 
 
-@njit(cache=True)
+@allocating
 def _plant_steps(params, work, state, tau, f_ext, method, count):
     for _ in range(count):
         plant_step(params, work, state, tau, f_ext, DT, method, False, state)

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from momaslope._jit import allocating  # njit(cache=True) whose cache is cleared when the package changes
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import record, single_thread_header  # noqa: E402
@@ -34,7 +34,7 @@ from momaslope.sim.scenario import load_scenario  # noqa: E402
 REPEATS = 20_000
 
 
-@njit(cache=True)
+@allocating
 def _time_reference(segments, step, n):
     out = np.zeros((3, 6))
     for k in range(n):
@@ -42,7 +42,7 @@ def _time_reference(segments, step, n):
     return out[0, 0]
 
 
-@njit(cache=True)
+@allocating
 def _time_disturbance(noise, noise_step, force, window, n_q, n):
     tau, f = np.zeros(n_q), np.zeros(6)
     for k in range(n):
@@ -50,7 +50,7 @@ def _time_disturbance(noise, noise_step, force, window, n_q, n):
     return tau[0]
 
 
-@njit(cache=True)
+@allocating
 def _time_kinematics(params, work, zeta, n):
     pose, jacobian = np.zeros(6), np.zeros((6, zeta.shape[0] - 3))
     for _ in range(n):
@@ -58,7 +58,7 @@ def _time_kinematics(params, work, zeta, n):
     return pose[0]
 
 
-@njit(cache=True)
+@allocating
 def _time_zeta_dot(zeta, qdot, radius, track, n):
     out = np.zeros(zeta.shape[0])
     for _ in range(n):
@@ -66,7 +66,7 @@ def _time_zeta_dot(zeta, qdot, radius, track, n):
     return out[0]
 
 
-@njit(cache=True)
+@allocating
 def _time_law(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, force, integral, g, mode, n):
     for _ in range(n):
         control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, force, False, integral, g, mode,
@@ -74,7 +74,7 @@ def _time_law(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, force,
     return work.tau[0]
 
 
-@njit(cache=True)
+@allocating
 def _time_plant(params, work, state, tau, force, method, n):
     out = state.copy()
     for _ in range(n):

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from momaslope._jit import allocating  # njit(cache=True) whose cache is cleared when the package changes
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import RESULTS, header, record  # noqa: E402
@@ -70,7 +70,7 @@ def nfs_step_us(n_outputs: int, n_rules: int, n_inputs: int, rng, *, layout: str
     return median_us(step, batches=20, batch=40)
 
 
-@njit(cache=True)
+@allocating
 def _plant_loop(params, work, state, tau, f_ext, out, count):
     for _ in range(count):
         plant_rate(params, work, state, tau, f_ext, out)

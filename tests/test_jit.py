@@ -102,3 +102,46 @@ def test_compiled_functions_use_the_jit_decorators(path):
     plain = [f"{path.name}:{line} {name}" for name, line, decorator in _decorator_names(path)
              if decorator in ("njit", "jit", "generated_jit")]
     assert not plain, f"use momaslope._jit.kernel or .allocating: {plain}"
+
+
+# ------------------------------------------------------------------------------------ stale-cache guard
+def test_the_sources_fingerprint_follows_every_file(tmp_path):
+    from momaslope._jit import sources_fingerprint
+    (tmp_path / "sub").mkdir()
+    first, second = tmp_path / "a.py", tmp_path / "sub" / "b.py"
+    first.write_text("x = 1\n")
+    second.write_text("y = 2\n")
+    before = sources_fingerprint(tmp_path)
+    assert sources_fingerprint(tmp_path) == before
+    second.write_text("y = 22\n")  # another size
+    assert sources_fingerprint(tmp_path) != before
+    changed = sources_fingerprint(tmp_path)
+    os.utime(first, ns=(first.stat().st_atime_ns, first.stat().st_mtime_ns + 1_000_000))  # same size, newer
+    assert sources_fingerprint(tmp_path) != changed
+
+
+def test_a_stale_cache_folder_is_emptied_and_stamped(tmp_path):
+    from momaslope._jit import STAMP_NAME, clear_stale_cache
+    def cache_files():
+        for name in ("f-10.py311.nbi", "f-10.py311.1.nbc", "g-20.py311.nbi"):
+            (tmp_path / name).write_bytes(b"compiled")
+    cache_files()
+    (tmp_path / "keep.txt").write_text("not Numba's")
+    assert clear_stale_cache(tmp_path, "one") == 3            # no stamp yet: stale
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([STAMP_NAME, "keep.txt"])
+    assert (tmp_path / STAMP_NAME).read_text() == "one"
+    cache_files()
+    assert clear_stale_cache(tmp_path, "one") == 0            # same sources: kept
+    assert len(list(tmp_path.glob("*.nb?"))) == 3
+    assert clear_stale_cache(tmp_path, "two") == 3            # the sources changed
+    assert not list(tmp_path.glob("*.nb?"))
+
+
+def test_every_kernel_cache_folder_is_stamped_with_the_current_sources():
+    """The guard ran for each folder holding kernels (in this process, at import), with today's sources."""
+    import momaslope.sim.compiled_loop  # noqa: F401  (imports every kernel module)
+    from momaslope._jit import KERNELS, STAMP_NAME, sources_fingerprint
+    folders = {Path(dispatcher._cache._cache_path) for dispatcher in KERNELS}
+    assert len(folders) >= 4
+    for folder in folders:
+        assert (folder / STAMP_NAME).read_text() == sources_fingerprint(), folder

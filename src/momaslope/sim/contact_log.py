@@ -1,8 +1,9 @@
 """Contact forces and tip/slip margins along a run, computed from its logged samples (after the loop).
 
 At each logged sample the acceleration is recomputed from the logged state and inputs,
-q̈ = forward_dynamics(ζ, q̇, τ + τ_dist, F_ext) (eq. 7 reduced; the logged τ_dist and F_ext are the values
-the integrator held over the step that starts at the sample), and the slope's contact picture follows from
+q̈ = forward_dynamics(ζ, q̇, τ + τ_dist, F_ext) (eq. 7 reduced, by the compiled plant: equal to the Pinocchio
+path to ~1e-10 and ~100× cheaper per sample; the logged τ_dist and F_ext are the values the integrator held
+over the step that starts at the sample), and the slope's contact picture follows from
 :func:`momaslope.model.contact.contact_forces`. The checks of ``[ground]`` are made on these logged samples
 only (every ``integration.log_period_s``), not inside the integration loop: a violation shorter than a log
 period can be missed, and ``on_violation = "stop"`` cuts the run's result at the first logged sample with a
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..errors import SimulationDiverged
 from ..model import SlopeModel
+from ..model.compiled import CompiledModel
 from ..model.contact import CONTACT_NAMES
 from .simulator import Result, RunStatus, column_names
 
@@ -39,8 +41,9 @@ def contact_columns(result: Result, plant: SlopeModel) -> dict[str, np.ndarray]:
     tau = result.block("tau_", names["actuators"]) + result.block("tau_dist_", names["actuators"])
     force = result.block("f_ext_", _FORCE_NAMES)
     rows = np.empty((result.time.size, len(CONTACT_COLUMNS)))
+    dynamics = CompiledModel.from_model(plant)  # q̈ as the compiled plant integrated it (Pinocchio's to 1e-10)
     for index in range(result.time.size):
-        qddot = plant.forward_dynamics(zeta[index], qdot[index], tau[index], force[index])
+        qddot = dynamics.forward_dynamics(zeta[index], qdot[index], tau[index], force[index])
         state = plant.contact_forces(zeta[index], qdot[index], qddot, force[index])
         rows[index] = [*state.normal, *state.friction_demand, *state.zmp, state.zmp_margin, state.force_angle]
     return {name: rows[:, column] for column, name in enumerate(CONTACT_COLUMNS)}
