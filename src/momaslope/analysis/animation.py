@@ -35,6 +35,7 @@ from ..errors import ScenarioError
 from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from ..robot.description import RobotDescription
+from .meshes import ThreeGeometry
 
 __all__ = ["RunFolderError", "RunData", "RobotGeometry", "MeshPart", "AnimationFrames", "CONTACT_COLUMNS",
            "ANIMATION", "load_run", "robot_geometry", "sample_rows", "animation_frames", "write_animation_html",
@@ -449,19 +450,17 @@ def _material(kind: str, colour: int, *, opacity: float = 1.0, **extra):
     return cls(color=colour, opacity=opacity, **extra)
 
 
-class _Plane:
+class _Plane(ThreeGeometry):
     """A three.js PlaneGeometry (meshcat 0.3.2 has no class for it)."""
 
+    TYPE = "PlaneGeometry"
+
     def __init__(self, width: float, height: float):
-        self.width, self.height, self.uuid = width, height, ""
+        super().__init__()
+        self.width, self.height = width, height
 
-    def intrinsic_transform(self):
-        return np.eye(4)
-
-    def lower_in_object(self, object_data):
-        object_data.setdefault("geometries", []).append(
-            {"uuid": self.uuid, "type": "PlaneGeometry", "width": self.width, "height": self.height})
-        return self.uuid
+    def fields(self) -> dict:
+        return {"width": self.width, "height": self.height}
 
 
 def _tube(points: np.ndarray, radius: float, sides: int = 6):

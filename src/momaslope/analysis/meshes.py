@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MESH_FORMATS", "mesh_format", "mesh_geometry", "read_mesh_vertices"]
+__all__ = ["MESH_FORMATS", "ThreeGeometry", "mesh_format", "mesh_geometry", "read_mesh_vertices"]
 
 #: File suffixes the viewer can draw, and meshcat's name of the format.
 MESH_FORMATS = {".dae": "dae", ".stl": "stl", ".obj": "obj"}
@@ -27,19 +27,37 @@ def mesh_format(path: str | Path) -> str | None:
     return MESH_FORMATS.get(Path(path).suffix.lower())
 
 
-class _MeshFile:
-    """A meshcat ``_meshfile_geometry`` (the file's contents, parsed by three.js in the page)."""
+class ThreeGeometry:
+    """A three.js geometry in meshcat's scene tree (the protocol of meshcat's geometry classes): its JSON is
+    ``{"uuid", "type": TYPE, **fields()}``; meshcat sets ``uuid`` when the object is added."""
 
-    def __init__(self, data, fmt: str):
-        self.data, self.format, self.uuid = data, fmt, ""
+    TYPE = ""
+
+    def __init__(self):
+        self.uuid = ""
+
+    def fields(self) -> dict:
+        raise NotImplementedError
 
     def intrinsic_transform(self):
         return np.eye(4)
 
     def lower_in_object(self, object_data):
-        object_data.setdefault("geometries", []).append(
-            {"uuid": self.uuid, "type": "_meshfile_geometry", "format": self.format, "data": self.data})
+        object_data.setdefault("geometries", []).append({"uuid": self.uuid, "type": self.TYPE, **self.fields()})
         return self.uuid
+
+
+class _MeshFile(ThreeGeometry):
+    """A meshcat ``_meshfile_geometry`` (the file's contents, parsed by three.js in the page)."""
+
+    TYPE = "_meshfile_geometry"
+
+    def __init__(self, data, fmt: str):
+        super().__init__()
+        self.data, self.format = data, fmt
+
+    def fields(self) -> dict:
+        return {"format": self.format, "data": self.data}
 
 
 def mesh_geometry(path: str | Path) -> _MeshFile:
