@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(ROOT))
 from _common import header, record  # noqa: E402
 
-from momaslope.analysis.animation import animate_run, read_animation_data  # noqa: E402
+from momaslope.viz.animation import animate_run, read_animation_data  # noqa: E402
 
 
 def main() -> None:
@@ -39,7 +39,7 @@ def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="bench-animation-"))
     run_dir = Path(args.run_dir) if args.run_dir else None
     if run_dir is None or not (run_dir / "timeseries.csv").is_file():
-        from momaslope.analysis.report import run_to_folder
+        from momaslope.runs.report import run_to_folder
         from momaslope.sim.scenario import load_scenario
         run_dir = scratch / args.scenario
         run_to_folder(load_scenario(args.scenario), run_dir, figures=False)

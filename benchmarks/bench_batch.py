@@ -6,7 +6,7 @@ Run: `.venv/bin/python benchmarks/bench_batch.py [--duration 1.0] [--repeats 3] 
 [--output batch]`.
 
 * batch: 8 runs of the paper scenario (ANFC, seeds 1..8, ``duration_s`` = --duration) through
-  :func:`momaslope.analysis.batch.run_batch`, timed from the first submission to the last result, on workers
+  :func:`momaslope.runs.batch.run_batch`, timed from the first submission to the last result, on workers
   that have already done one run (so the cluster start and the first-run cost are measured apart); best and
   median of --repeats; and the CPU seconds the workers used per wall second (``client.run`` of
   ``time.process_time`` before and after), which shows how much of the machine the batch actually got.
@@ -33,7 +33,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import RESULTS, header, record  # noqa: E402
 
-from momaslope.analysis.batch import RunTask, open_client, run_batch  # noqa: E402
+from momaslope.runs.batch import RunTask, open_client, run_batch  # noqa: E402
 from momaslope.sim.scenario import load_scenario  # noqa: E402
 
 

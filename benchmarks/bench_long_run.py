@@ -16,7 +16,7 @@ from pathlib import Path
 
 CHILD = r"""
 import json, resource, sys, time
-from momaslope.analysis.report import run_to_folder
+from momaslope.runs.report import run_to_folder
 from momaslope.sim.build import build_run
 from momaslope.sim.resources import estimate_resources
 from momaslope.sim.scenario import load_scenario

@@ -13,7 +13,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "momaslope"
 
 #: Lowest first; a module may import its own layer and those before it.
-LAYERS = ["_jit", "errors", "_validation", "reference", "robot", "model", "mujoco", "control", "sim", "analysis", "cli"]
+LAYERS = ["_jit", "errors", "_validation", "reference", "robot", "model", "mujoco", "control", "sim", "analysis", "runs",
+          "viz", "cli"]
 
 
 def layer_of(parts: tuple[str, ...]) -> str:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from momaslope.analysis.montecarlo import STATISTICS
+from momaslope.runs.montecarlo import STATISTICS
 from momaslope.cli import main
 
 from ..helpers import REDUCED

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-import momaslope.analysis.report as report_module
-from momaslope.analysis.outputs import FolderLock
+import momaslope.runs.report as report_module
+from momaslope.runs.folders import FolderLock
 from momaslope.cli import main
 
 TINY = ["--set", 'controller.name="pid"', "--set", "duration_s=0.01", "--no-progress"]

@@ -165,5 +165,5 @@ def test_sweep_bad_variation(tmp_path, capsys, vary, fragment):
 
 
 def test_split_values_keeps_lists_together():
-    from momaslope.analysis.report import split_values
+    from momaslope.runs.report import split_values
     assert split_values("0, 15,[1,2,3],'a,b'") == ["0", "15", "[1,2,3]", "'a,b'"]

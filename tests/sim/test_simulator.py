@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from momaslope.sim.build import build_run
-from momaslope.sim.run import run_scenario, step_halving_check
+from momaslope.runs.step_checks import step_halving_check
+from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 
 from ..helpers import REDUCED

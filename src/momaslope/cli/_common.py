@@ -42,7 +42,7 @@ def exit_if_interrupted(reports, folder) -> None:
 def locked(folder: Path):
     """Hold the output folder's lock for a whole compare or sweep (a second one into it is refused); a folder
     made for the lock is removed again if nothing was written into it (e.g. a bad --vary value)."""
-    from ..analysis.outputs import FolderLock
+    from ..runs.folders import FolderLock
     created = not folder.exists()
     try:
         folder.mkdir(parents=True, exist_ok=True)

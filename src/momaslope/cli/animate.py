@@ -12,8 +12,8 @@ from ._common import console as _console
 
 def animate_folder(run_dir: str | Path, out=None, *, fps: float = 30.0, speed: float = 1.0, fmt=None,
                    meshes: bool = True) -> Path:
-    """:func:`momaslope.analysis.animation.animate_run` with unwritable outputs turned into one ``--out`` line."""
-    from ..analysis.animation import RunFolderError, animate_run
+    """:func:`momaslope.viz.animation.animate_run` with unwritable outputs turned into one ``--out`` line."""
+    from ..viz.animation import RunFolderError, animate_run
     try:
         return animate_run(run_dir, out, fps=fps, speed=speed, fmt=fmt, meshes=meshes)
     except RunFolderError:

@@ -44,7 +44,7 @@ def _batch_options(function):
 @contextlib.contextmanager
 def _client(workers, scheduler, timeout_s):
     """The Dask client of a command (``None`` for ``--workers 0``); bad or unreachable addresses are user errors."""
-    from ..analysis.batch import ClusterError, open_client
+    from ..runs.batch import ClusterError, open_client
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one or the other (the scheduler's workers do the runs)")
     if workers == 0:
@@ -110,7 +110,7 @@ def _controllers(text: str) -> list[str]:
 
 
 def _variations(items) -> list[tuple[str, list[str]]]:
-    from ..analysis.montecarlo import expand_values
+    from ..runs.montecarlo import expand_values
     parsed = []
     for item in items:
         key, separator, text = item.partition("=")
@@ -150,7 +150,7 @@ def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, f
                     connect_timeout, progress: bool) -> None:
     """Run SCENARIO with several controllers and print one table; writes comparison.json, comparison.png
     (a box per controller) and each run."""
-    from ..analysis.report import run_comparison
+    from ..runs.report import run_comparison
     from ..sim.scenario import load_scenario
     names = _controllers(controllers)
     extra = list(overrides) + ([f"seed={seed}"] if seed is not None else [])
@@ -202,7 +202,7 @@ def sweep_command(scenario: str, variations, controller, out_dir, overrides, res
                   scheduler, connect_timeout, progress: bool) -> None:
     """Run SCENARIO for every combination of --vary values; print one table, write sweep.csv, sweep.json and
     sweep.png."""
-    from ..analysis.report import run_sweep
+    from ..runs.report import run_sweep
     from ..sim.scenario import load_scenario
     parsed = _variations(variations)
     count = _count(parsed)
@@ -270,7 +270,7 @@ def montecarlo_command(scenario: str, seeds: str, controllers, variations, overr
     """Run SCENARIO over --seeds for every controller and combination of --vary values; write runs.csv (one row
     per run), montecarlo.csv and montecarlo.json (one row per group: runs, failed, and the mean, std, min, max,
     5/50/95 % quantiles of every numeric metric over the completed runs) and the box plots."""
-    from ..analysis.montecarlo import parse_seeds, run_montecarlo
+    from ..runs.montecarlo import parse_seeds, run_montecarlo
     from ..sim.scenario import load_scenario
     try:
         seed_list = parse_seeds(seeds)

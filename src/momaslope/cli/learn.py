@@ -25,7 +25,7 @@ from ._common import console as _console
 def learn_command(scenario: str, trials: int, out_dir, overrides, baselines: bool, vary_seed: bool) -> None:
     """Run SCENARIO (an ANFC scenario) K times; trial i starts its NFS where trial i − 1 ended, everything
     else (state, ∫γ, noise draw) from the scenario. Writes learning.csv and learning.png."""
-    from ..analysis.learning import baseline_levels, learning_trials, write_learning
+    from ..runs.learning import baseline_levels, learning_trials, write_learning
     from ..sim.scenario import load_scenario
     if trials < 1:
         raise UserError(f"--trials must be an integer >= 1, got {trials}")

@@ -132,7 +132,7 @@ class _ProgressBars:
 
 def _run_into(resolved, folder: Path, *, figures: bool, progress: bool):
     """Run a resolved scenario into ``folder`` with a progress bar."""
-    from ..analysis.report import run_to_folder
+    from ..runs.report import run_to_folder
     bars = _ProgressBars({resolved.controller.name: resolved}, enabled=progress)
     try:
         return run_to_folder(resolved, folder, figures=figures, progress=bars.callback(resolved.controller.name))
@@ -164,7 +164,7 @@ def check_step_command(scenario: str, duration: float, method, overrides, tolera
                        tolerance_deg: float) -> None:
     """Run SCENARIO with its plant step and with half of it (or, with --method, with RK4 and with that method
     at the same step); exit 0 if the errors change less than the tolerances."""
-    from ..sim.run import method_check, step_halving_check
+    from ..runs.step_checks import method_check, step_halving_check
     from ..sim.scenario import load_scenario
     resolved = load_scenario(scenario, overrides=[*overrides, f"duration_s={duration!r}"])
     tolerances = dict(tolerance_mm=tolerance_mm, tolerance_deg=tolerance_deg)

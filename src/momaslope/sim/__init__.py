@@ -3,12 +3,12 @@
 from .build import RunSetup, build_run
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .reference import SampledReference
-from .run import StepCheck, run_scenario, step_halving_check
+from .run import run_scenario
 from .scenario import Scenario, builtin_scenarios, load_scenario, scenario_to_toml
 from .simulator import Result, RunStatus, SimulationMode, SimulationSettings, simulate
 from .trajectory import TaskTrajectory, TrajectoryParameters, paper_trajectory_parameters
 
 __all__ = ["BandLimitedWhiteNoise", "Disturbances", "Result", "RunSetup", "RunStatus", "SampledReference",
-           "Scenario", "SimulationMode", "SimulationSettings", "StepCheck", "StepForce", "TaskTrajectory",
+           "Scenario", "SimulationMode", "SimulationSettings", "StepForce", "TaskTrajectory",
            "TrajectoryParameters", "build_run", "builtin_scenarios", "load_scenario", "paper_trajectory_parameters",
-           "run_scenario", "scenario_to_toml", "simulate", "step_halving_check"]
+           "run_scenario", "scenario_to_toml", "simulate"]

@@ -19,7 +19,7 @@ from ..sim.build import RunSetup, build_run
 from ..sim.run import run_scenario
 from ..sim.scenario import Scenario
 from ..sim.simulator import Result, RunStatus, column_names
-from .metrics import compute_metrics
+from ..analysis.metrics import compute_metrics
 
 __all__ = ["exact_g", "g_error", "TrialRecord", "learning_trials", "LEARNING_COLUMNS"]
 

@@ -4,7 +4,7 @@ whose g is an NFS, the trial loop carries the NFS and nothing else, and ``learn`
 import numpy as np
 import pytest
 
-from momaslope.analysis.learning import exact_g, learning_trials
+from momaslope.runs.learning import exact_g, learning_trials
 from momaslope.analysis.metrics import nfs_smoothness_metrics
 from momaslope.cli import main
 from momaslope.control.anfc import ANFC, effective_rules

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from momaslope.analysis.batch import (ERROR, HASH_FILE, TIMING_KEYS, RunTask, is_complete, open_client, run_batch,
+from momaslope.runs.batch import (ERROR, HASH_FILE, TIMING_KEYS, RunTask, is_complete, open_client, run_batch,
                                       register_warm_up, scenario_hash)
-from momaslope.analysis.montecarlo import (STATISTICS, aggregate, expand_values, parse_range, parse_seeds,
+from momaslope.runs.montecarlo import (STATISTICS, aggregate, expand_values, parse_range, parse_seeds,
                                            run_montecarlo)
 from momaslope.sim.scenario import load_scenario
 

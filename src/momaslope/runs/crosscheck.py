@@ -32,7 +32,7 @@ from ..model import SlopeModel
 from ..sim.scenario import Scenario, scenario_from_dict
 from ..sim.simulator import Result
 from ..sim.contact_log import contact_columns
-from .outputs import write_metrics
+from .folders import write_metrics
 from .report import RunReport, run_to_folder
 
 __all__ = ["CrosscheckReport", "crosscheck", "crosscheck_summary", "table_rows",

@@ -17,7 +17,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from momaslope import load_robot
-from momaslope.analysis.animation import animate_run, read_animation_data
+from momaslope.viz.animation import animate_run, read_animation_data
 from momaslope.cli import main
 from momaslope.robot import UrdfMeshWarning
 from momaslope.sim.simulator import column_names
@@ -346,7 +346,7 @@ def test_stl_and_obj_meshes_in_chromium(tmp_path):
     if chromium.chromium() is None:
         pytest.fail("chromium is required for this test (apt-get install chromium; .ci/run installs it)")
     import tomli_w
-    from momaslope.analysis.meshes import read_mesh_vertices
+    from momaslope.viz.meshes import read_mesh_vertices
     _write_meshes(tmp_path)
     urdf = _small_urdf(tmp_path)
     for name in ("binary.stl", "ascii.stl", "shape.obj"):

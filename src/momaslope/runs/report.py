@@ -18,9 +18,9 @@ from ..sim.build import build_run
 from ..sim.run import run_scenario
 from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.simulator import Result, RunStatus
-from .contact import contact_metrics
-from .metrics import compute_metrics
-from .outputs import (METRICS, SCENARIO, TIMESERIES, FolderBusy, OutputFolder, write_metrics, write_text_atomic,
+from ..analysis.contact import contact_metrics
+from ..analysis.metrics import compute_metrics
+from .folders import (METRICS, SCENARIO, TIMESERIES, FolderBusy, OutputFolder, write_metrics, write_text_atomic,
                       write_timeseries)
 
 __all__ = ["RunReport", "run_to_folder", "scenario_metrics", "run_comparison", "run_sweep", "sweep_row",
@@ -81,7 +81,7 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
         write_metrics(folder.file(METRICS), metrics)
         interrupted = result.status == RunStatus.INTERRUPTED  # keep the log; skip the slow figures
         if figures and result.time.size > 1 and not interrupted:
-            from .plots import plot_all
+            from ..analysis.plots import plot_all
             force = scenario.disturbances.force
             events = [(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else []
             plot_all(result, folder.staging, n_joints=setup.plant.n_joints, torque_limits=setup.robot.torque_limits,
@@ -146,7 +146,7 @@ def run_comparison(scenarios: dict, out_dir: str | Path, *, figures: bool = Fals
     """Run each of ``scenarios`` ({controller name: resolved scenario}, the same scenario with different
     controllers) into ``out_dir/<name>/`` and write ``out_dir/comparison.json`` ({name: metrics}).
 
-    The runs go through :func:`~momaslope.analysis.batch.run_batch`: on ``client`` (a ``distributed.Client``)
+    The runs go through :func:`~momaslope.runs.batch.run_batch`: on ``client`` (a ``distributed.Client``)
     in parallel, else one after the other here, where ``progress_for(name)`` may return a progress callback
     for that run. Returns {name: :class:`RunReport`}; a run that raised has ``result = None`` and metrics
     ``{"status": "error", "failure_cause": ...}``. ``on_run(row)`` is called as each run finishes, with
@@ -173,14 +173,14 @@ def run_comparison(scenarios: dict, out_dir: str | Path, *, figures: bool = Fals
                for outcome in outcomes}
     write_metrics(base / COMPARISON, {name: report.metrics for name, report in reports.items()})
     if summary_figure and not any(outcome.status == RunStatus.INTERRUPTED for outcome in outcomes):
-        from .batch_plots import plot_boxes
+        from ..analysis.batch_plots import plot_boxes
         plot_boxes(base / COMPARISON_PNG, [row(outcome) for outcome in outcomes], ["controller"],
                    title=next(iter(scenarios.values())).name if scenarios else "")
     return reports
 
 
 def sweep_row(outcome, values: dict) -> dict:
-    """The row of a sweep for one run's :class:`~momaslope.analysis.batch.RunOutcome` and its varied values."""
+    """The row of a sweep for one run's :class:`~momaslope.runs.batch.RunOutcome` and its varied values."""
     metrics = outcome.metrics or {}
     row = {"run": outcome.index, **values, "folder": str(outcome.folder), "status": outcome.status,
            "failure_time_s": outcome.failure_time_s, "failure_cause": outcome.failure_cause}
@@ -198,7 +198,7 @@ def run_sweep(load, variations: list[tuple[str, list[str]]], out_dir: str | Path
     ``failure_time_s`` and ``failure_cause``) and :data:`SWEEP_METRICS`, also written to ``out_dir/sweep.csv``
     and ``out_dir/sweep.json``; ``on_run(row)`` is called as each run finishes.
 
-    The runs go through :func:`~momaslope.analysis.batch.run_batch`: on ``client`` (a ``distributed.Client``)
+    The runs go through :func:`~momaslope.runs.batch.run_batch`: on ``client`` (a ``distributed.Client``)
     in parallel, else here one after the other; ``resume`` skips the runs already complete in their folder.
     With ``figures``, ``out_dir/sweep.png``: the metrics against the first varied key other than ``seed``,
     one line per combination of the other keys, the mean and ± one standard deviation over the seeds.
@@ -221,7 +221,7 @@ def run_sweep(load, variations: list[tuple[str, list[str]]], out_dir: str | Path
     write_text_atomic(Path(out_dir) / SWEEP_CSV, table.getvalue())
     write_metrics(Path(out_dir) / SWEEP_JSON, {"rows": rows})
     if figures:
-        from .batch_plots import plot_sweep
+        from ..analysis.batch_plots import plot_sweep
         axes = [key for key in keys if key != "seed"] or keys
         plot_sweep(Path(out_dir) / SWEEP_PNG, rows, axes[0], line_keys=axes[1:])
     return rows

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from momaslope import SlopeModel, load_robot
-from momaslope.analysis.animation import CONTACT_COLUMNS, RunFolderError, animate_run, load_run, read_animation_data
+from momaslope.viz.animation import CONTACT_COLUMNS, RunFolderError, animate_run, load_run, read_animation_data
 from momaslope.cli import main
 from momaslope.model.kinematics import forward_kinematics
 from momaslope.sim.scenario import load_scenario, scenario_to_toml

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.simulator import RunStatus
-from .outputs import METRICS
+from .folders import METRICS
 
 __all__ = ["RunTask", "RunOutcome", "ClusterError", "run_batch", "execute_run", "open_client", "scenario_hash",
            "is_complete", "HASH_FILE", "ERROR", "TIMING_KEYS", "WarmUpPlugin", "register_warm_up"]
@@ -101,7 +101,7 @@ def _worker_name() -> str:
 
 def execute_run(scenario: Scenario, folder: str | Path, *, figures: bool = False, keep_result: bool = False,
                 index: int = 0, progress=None) -> RunOutcome:
-    """Run ``scenario`` into ``folder`` (:func:`~momaslope.analysis.report.run_to_folder`), then write
+    """Run ``scenario`` into ``folder`` (:func:`~momaslope.runs.report.run_to_folder`), then write
     :data:`HASH_FILE`; never raises for a failure of the run: a divergence or an exception (a scenario whose
     pieces do not fit, an unwritable folder, ...) becomes the outcome's status. This is the task a worker runs;
     ``progress(t)`` is the run's progress callback (simulated seconds).

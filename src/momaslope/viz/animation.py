@@ -114,7 +114,7 @@ def load_run(folder: str | Path) -> RunData:
     """
     from ..robot import load_robot
     from ..sim.scenario import load_scenario
-    from .outputs import SCENARIO, TIMESERIES
+    from ..runs.folders import SCENARIO, TIMESERIES
     folder = Path(folder)
     if not folder.is_dir():
         raise RunFolderError(f"run folder {folder}: not a folder")

@@ -1,7 +1,7 @@
 """Monte Carlo batches: the same scenario over many seeds, per controller and per combination of varied values,
 aggregated per group; and the ranges (``1..100``, ``0..40:5``) the command line accepts.
 
-Each run is a task of :func:`~momaslope.analysis.batch.run_batch`; a group is one controller × one combination
+Each run is a task of :func:`~momaslope.runs.batch.run_batch`; a group is one controller × one combination
 of the varied values, its runs are the seeds. The statistics of a group are over its *completed* runs
 (a diverged or failed run counts in ``failed`` only).
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .outputs import write_metrics
+from .folders import write_metrics
 from .report import split_values, sweep_row
 
 __all__ = ["parse_range", "parse_seeds", "expand_values", "numeric_metric_names", "aggregate", "run_montecarlo",
@@ -75,7 +75,7 @@ def parse_range(text: str) -> list:
 
 
 def expand_values(text: str) -> list[str]:
-    """``--vary`` values: comma-separated items (:func:`~momaslope.analysis.report.split_values`), each a
+    """``--vary`` values: comma-separated items (:func:`~momaslope.runs.report.split_values`), each a
     value or a range (:func:`parse_range`), as the texts of ``key=value`` overrides."""
     values = []
     for item in split_values(text):
@@ -196,9 +196,9 @@ def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: 
     controllers
         Controller names (``None``: the scenario's own).
     variations
-        [(key, [value texts])], a Cartesian product, as for :func:`~momaslope.analysis.report.run_sweep`.
+        [(key, [value texts])], a Cartesian product, as for :func:`~momaslope.runs.report.run_sweep`.
     client, resume
-        As for :func:`~momaslope.analysis.batch.run_batch`.
+        As for :func:`~momaslope.runs.batch.run_batch`.
     on_run
         ``on_run(row)`` as each run finishes (the row of ``runs.csv``).
     """
@@ -244,7 +244,7 @@ def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: 
     write_metrics(files[2], {"group_keys": group_keys, "seeds": list(seeds), "metrics": metrics,
                              "statistics": list(STATISTICS), "groups": groups})
     if figures:
-        from .batch_plots import plot_boxes, plot_sweep
+        from ..analysis.batch_plots import plot_boxes, plot_sweep
         name = plan[0][1].scenario.name if plan else ""
         files.append(plot_boxes(out_dir / "montecarlo.png", rows, group_keys,
                                 title=f"{name}: {len(seeds)} seeds per box"))
