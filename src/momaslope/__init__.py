@@ -2,15 +2,57 @@
 
 Implements Liu & Li, *Dynamic Modeling and Adaptive Neural-Fuzzy Control for Nonholonomic Mobile
 Manipulators Moving on a Slope*; equation numbers in docstrings are the paper's.
+
+The workflow is importable from here, each name from one place::
+
+    import momaslope
+    scenario = momaslope.load_scenario("paper", overrides=["duration_s=2"])
+    report = momaslope.run_to_folder(scenario, "runs/paper")
+
+Names are imported on first use (``import momaslope`` loads neither Pinocchio nor Numba).
 """
 
-from .control import ANFC, ComputedTorque, NeuralFuzzySystem, SlidingMode, TaskSpacePID
-from .errors import ModelError, RobotFileError, ScenarioError, SimulationDiverged
-from .model import SlopeModel
-from .robot import RobotDescription, builtin_robots, load_robot
-from .sim import builtin_scenarios, load_scenario, run_scenario
+from __future__ import annotations
 
-__all__ = ["SlopeModel", "load_robot", "builtin_robots", "RobotDescription", "ANFC", "NeuralFuzzySystem",
-           "TaskSpacePID", "ComputedTorque", "SlidingMode", "load_scenario", "builtin_scenarios", "run_scenario",
-           "ModelError", "RobotFileError", "ScenarioError", "SimulationDiverged"]
+import importlib
+
 __version__ = "0.1.0"
+
+#: Every public name and the module that defines it.
+_EXPORTS = {
+    # robots and the model (eqs. 1-9)
+    "load_robot": "momaslope.robot", "builtin_robots": "momaslope.robot", "RobotDescription": "momaslope.robot",
+    "SlopeModel": "momaslope.model",
+    # scenarios and runs
+    "load_scenario": "momaslope.sim.scenario", "builtin_scenarios": "momaslope.sim.scenario",
+    "Scenario": "momaslope.sim.scenario",
+    "run_scenario": "momaslope.sim.run", "Result": "momaslope.sim.simulator", "RunStatus": "momaslope.sim.simulator",
+    "run_to_folder": "momaslope.runs.report", "RunReport": "momaslope.runs.report",
+    # studies
+    "compare": "momaslope.runs.compare", "sweep": "momaslope.runs.sweep", "montecarlo": "momaslope.runs.montecarlo",
+    "crosscheck": "momaslope.runs.crosscheck", "learning_trials": "momaslope.runs.learning",
+    "open_client": "momaslope.runs.batch", "check_model": "momaslope.analysis.model_checks",
+    "animate_run": "momaslope.viz.animation",
+    # controllers (eqs. 10-19) and their protocol
+    "ANFC": "momaslope.control", "TaskSpacePID": "momaslope.control", "ComputedTorque": "momaslope.control",
+    "SlidingMode": "momaslope.control", "NullSpaceController": "momaslope.control",
+    "NeuralFuzzySystem": "momaslope.control", "Controller": "momaslope.control", "ControlOutput": "momaslope.control",
+    # errors
+    "ModelError": "momaslope.errors", "RobotFileError": "momaslope.errors", "ScenarioError": "momaslope.errors",
+    "SimulationDiverged": "momaslope.errors",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'momaslope' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])

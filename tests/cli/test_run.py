@@ -163,7 +163,3 @@ def test_sweep_bad_variation(tmp_path, capsys, vary, fragment):
     assert err.startswith("error: ") and fragment in err and "\n" not in err
     assert not (tmp_path / "s").exists()
 
-
-def test_split_values_keeps_lists_together():
-    from momaslope.runs.report import split_values
-    assert split_values("0, 15,[1,2,3],'a,b'") == ["0", "15", "[1,2,3]", "'a,b'"]

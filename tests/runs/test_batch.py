@@ -1,5 +1,5 @@
-"""The batch executor (analysis/batch.py) and Monte Carlo aggregation (analysis/montecarlo.py): ranges,
-statistics against numpy, failures in their rows, --resume, and the same results on a local Dask cluster
+"""The batch executor (runs/batch.py) and Monte Carlo aggregation (runs/montecarlo.py): statistics against numpy,
+failures in their rows, --resume, and the same results on a local Dask cluster
 whatever the finishing order."""
 
 import json
@@ -10,8 +10,7 @@ import pytest
 
 from momaslope.runs.batch import (ERROR, HASH_FILE, TIMING_KEYS, RunTask, is_complete, open_client, run_batch,
                                       register_warm_up, scenario_hash)
-from momaslope.runs.montecarlo import (STATISTICS, aggregate, expand_values, parse_range, parse_seeds,
-                                           run_montecarlo)
+from momaslope.runs.montecarlo import STATISTICS, aggregate, montecarlo
 from momaslope.sim.scenario import load_scenario
 
 from ..helpers import REDUCED
@@ -24,36 +23,6 @@ def _paper(*extra):
 def _measured(metrics: dict) -> dict:
     """The metrics without those that time the machine."""
     return {key: value for key, value in metrics.items() if key not in TIMING_KEYS}
-
-
-# --- ranges -----------------------------------------------------------------------------------------------------
-
-@pytest.mark.parametrize("text, expected", [
-    ("1..5", [1, 2, 3, 4, 5]), ("3..3", [3]), ("0..40:10", [0, 10, 20, 30, 40]), ("0..9:4", [0, 4, 8]),
-    ("0..1:0.25", [0.0, 0.25, 0.5, 0.75, 1.0]), ("0..0.3:0.1", [0.0, 0.1, 0.2, 0.3]), ("-2..2:2", [-2, 0, 2]),
-    ("pid", ["pid"]), ("[1,2]", ["[1,2]"]),
-])
-def test_parse_range(text, expected):
-    assert parse_range(text) == expected
-
-
-@pytest.mark.parametrize("text, fragment", [
-    ("5..1", "below the start"), ("0..4:0", "step must be > 0"), ("0..4:-1", "step must be > 0"),
-    ("a..b", "not a range"), ("0..1e9", "at most"),
-])
-def test_parse_range_rejects(text, fragment):
-    with pytest.raises(ValueError, match=fragment):
-        parse_range(text)
-
-
-def test_seeds_and_vary_values():
-    assert parse_seeds("1..3,10,20..22") == [1, 2, 3, 10, 20, 21, 22]
-    assert expand_values("0..20:10,45,[1,2]") == ["0", "10", "20", "45", "[1,2]"]
-    assert expand_values("0..0.2:0.1") == ["0.0", "0.1", "0.2"]
-    for bad, fragment in [("1..3,2", "given twice"), ("x", "not a seed"), ("1.5", "not a seed"), ("", "no seeds"),
-                          ("-1", "integers from 0")]:
-        with pytest.raises(ValueError, match=fragment):
-            parse_seeds(bad)
 
 
 # --- aggregation --------------------------------------------------------------------------------------------------
@@ -154,14 +123,12 @@ def test_same_results_in_process_and_on_two_workers_whatever_the_finishing_order
 
 
 def test_montecarlo_on_two_workers_equals_in_process(client, tmp_path):
-    def load(extra):
-        return load_scenario("paper", overrides=[*REDUCED, "duration_s=0.01", *extra])
-
-    kwargs = dict(controllers=["anfc", "pid"], variations=[("slope_deg", ["10", "20"])], figures=False)
-    here = run_montecarlo(load, [1], tmp_path / "here", **kwargs)
-    there = run_montecarlo(load, [1], tmp_path / "there", client=client, **kwargs)
+    scenario = _paper()
+    kwargs = dict(controllers=["anfc", "pid"], variations={"slope_deg": [10, 20]}, figures=False)
+    here = montecarlo(scenario, [1], tmp_path / "here", **kwargs)
+    there = montecarlo(scenario, [1], tmp_path / "there", client=client, **kwargs)
     assert [(row["controller"], row["slope_deg"], row["seed"]) for row in there.runs] == [
-        (c, s, 1) for c in ("anfc", "pid") for s in ("10", "20")]
+        (c, s, 1) for c in ("anfc", "pid") for s in (10, 20)]
     timing = tuple(f"{key}_{statistic}" for key in TIMING_KEYS for statistic in STATISTICS)
     for a, b in zip(here.groups, there.groups):
         assert {k: v for k, v in a.items() if k not in timing} == {k: v for k, v in b.items() if k not in timing}

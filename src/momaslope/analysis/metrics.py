@@ -15,12 +15,91 @@ Definitions (documented in the README as well):
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..sim.simulator import Result, column_names
 
-__all__ = ["compute_metrics", "POSITION", "EULER"]
+__all__ = ["compute_metrics", "MetricKey", "METRIC_KEYS", "POSITION", "EULER"]
+
+
+
+@dataclass(frozen=True)
+class MetricKey:
+    """One key of ``metrics.json``: its name, unit ("" for none; a dict per actuator, contact or wheel is
+    noted in ``meaning``), what it measures, and when it is present."""
+
+    name: str
+    unit: str
+    meaning: str
+    present: str = "always"
+
+
+#: Every key ``metrics.json`` may hold, in the order it is written (the one declared list: the docs' metrics
+#: reference is generated from it, and tests hold real runs' files to it).
+METRIC_KEYS = (
+    MetricKey("status", "", "how the run ended: completed, diverged, stopped (a contact violation with "
+                            "on_violation = \"stop\") or interrupted"),
+    MetricKey("failure_time_s", "s", "simulated time of the failure (null if completed)"),
+    MetricKey("failure_cause", "", "what stopped the run (null if completed)"),
+    MetricKey("simulated_s", "s", "simulated time reached"),
+    MetricKey("samples", "", "logged samples (rows of timeseries.csv)"),
+    MetricKey("rms_position_error_mm", "mm", "RMS over the samples of ‖p − p_d‖"),
+    MetricKey("max_position_error_mm", "mm", "largest ‖p − p_d‖"),
+    MetricKey("rms_orientation_error_deg", "deg", "RMS of ‖(φ, θ, ψ) − (φ_d, θ_d, ψ_d)‖, each wrapped to (−180°, 180°]"),
+    MetricKey("max_orientation_error_deg", "deg", "largest orientation error"),
+    MetricKey("position_error_at_end_mm", "mm", "‖p − p_d‖ at the last sample"),
+    MetricKey("orientation_error_at_end_deg", "deg", "orientation error at the last sample"),
+    MetricKey("rms_position_error_per_axis_mm", "mm", "RMS of e_x, e_y, e_z (a list of three)"),
+    MetricKey("rms_torque_nm", "N·m", "RMS of τ over all actuators and samples"),
+    MetricKey("peak_torque_nm", "N·m", "largest |τ|"),
+    MetricKey("peak_torque_per_actuator_nm", "N·m", "largest |τ| per actuator (L, R, 1..n)"),
+    MetricKey("rms_torque_per_actuator_nm", "N·m", "RMS of τ per actuator"),
+    MetricKey("torque_limits_nm", "N·m", "the robot file's limit per actuator"),
+    MetricKey("limits_exceeded", "", "actuators whose |τ| exceeded their limit at some sample"),
+    MetricKey("time_beyond_limit_fraction", "", "per actuator, the fraction of samples beyond its limit"),
+    MetricKey("max_jacobian_condition", "", "largest cond(J) of the full 6 × (n+2) Jacobian"),
+    MetricKey("wall_time_s", "s", "wall time of the simulation (not the build, compile or files)"),
+    MetricKey("real_time_factor", "", "simulated seconds per wall second"),
+    MetricKey("compile_time_s", "s", "compiling or loading the Numba kernels before the timed simulation"),
+    MetricKey("force_start_s", "s", "when the force step F_ext starts (null without one)"),
+    MetricKey("position_error_at_force_step_mm", "mm", "‖p − p_d‖ when the force step starts", "with a force step"),
+    MetricKey("peak_position_error_after_force_mm", "mm", "largest ‖p − p_d‖ after the step starts", "with a force step"),
+    MetricKey("recovery_band_mm", "mm", "the pre-step level plus 10 % of the rise, at least "
+                                        "metrics.recovery_tolerance_mm", "when the run reaches the force step"),
+    MetricKey("recovery_time_s", "s", "last time ‖p − p_d‖ is outside the recovery band, minus the step's start",
+              "with a force step"),
+    MetricKey("recovered", "", "whether the error is back in the band at the end", "with a force step"),
+    MetricKey("min_effective_rules", "", "smallest 1/Σφ² of the NFS's normalised firing strengths", "with an NFS"),
+    MetricKey("max_g_hat_step", "N, N·m", "largest |Δĝ| between two consecutive NFS updates", "with an NFS"),
+    MetricKey("max_g_hat_step_time_s", "s", "when max_g_hat_step happened", "with an NFS"),
+    MetricKey("scenario", "", "the scenario's name"),
+    MetricKey("controller", "", "the controller's name (controller.name)"),
+    MetricKey("seed", "", "the seed of every random draw"),
+    MetricKey("robot", "", "the robot (builtin name or file)"),
+    MetricKey("slope_deg", "deg", "the slope angle θs"),
+    MetricKey("engine", "", "the loop that ran: compiled or python"),
+    MetricKey("engine_reason", "", "why not the compiled loop (null if it ran)"),
+    MetricKey("ground_friction", "", "μ of the wheels on the slope", "on the model plant"),
+    MetricKey("min_normal_force_n", "N", "per contact (left, right, caster), the smallest normal force",
+              "on the model plant"),
+    MetricKey("min_normal_force_time_s", "s", "when each smallest normal force happened", "on the model plant"),
+    MetricKey("max_friction_demand", "", "per wheel, the largest μ_req = |tangential| / normal while loaded",
+              "on the model plant"),
+    MetricKey("max_friction_demand_time_s", "s", "when each largest friction demand happened", "on the model plant"),
+    MetricKey("min_zmp_margin_m", "m", "smallest signed distance of the ZMP inside the support triangle",
+              "on the model plant"),
+    MetricKey("min_zmp_margin_time_s", "s", "when it happened", "on the model plant"),
+    MetricKey("min_force_angle_measure", "N·m·rad", "smallest force-angle stability measure (Papadopoulos & Rey)",
+              "on the model plant"),
+    MetricKey("min_force_angle_measure_time_s", "s", "when it happened", "on the model plant"),
+    MetricKey("slip_time_fraction", "", "fraction of samples with μ_req > μ at either wheel", "on the model plant"),
+    MetricKey("lift_off_time_fraction", "", "fraction of samples with a normal force ≤ 0", "on the model plant"),
+    MetricKey("worst_normal_force_n", "N", "the smallest of min_normal_force_n", "on the model plant"),
+    MetricKey("worst_friction_demand", "", "the largest of max_friction_demand", "on the model plant"),
+    MetricKey("max_controlled_jacobian_condition", "", "largest cond(J_c) of the rows the controller drives"),
+)
 
 POSITION = ("p_x", "p_y", "p_z")
 EULER = ("euler_phi", "euler_theta", "euler_psi")

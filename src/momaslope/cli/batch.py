@@ -109,8 +109,10 @@ def _controllers(text: str) -> list[str]:
     return names
 
 
-def _variations(items) -> list[tuple[str, list[str]]]:
-    from ..runs.montecarlo import expand_values
+def _variations(items) -> list[tuple[str, list]]:
+    """``--vary KEY=V1,V2,...`` as [(key, [values])], each value read as ``--set`` reads it."""
+    from ..sim.scenario import parse_value
+    from .parsing import expand_values
     parsed = []
     for item in items:
         key, separator, text = item.partition("=")
@@ -121,8 +123,19 @@ def _variations(items) -> list[tuple[str, list[str]]]:
         if not separator or not key.strip() or not values:
             raise UserError(f"--vary '{item}': expected KEY=V1,V2,... or KEY=START..STOP:STEP, "
                             f"e.g. --vary slope_deg=0,15,30 or --vary slope_deg=0..40:5")
-        parsed.append((key.strip(), values))
+        parsed.append((key.strip(), [parse_value(value) for value in values]))
     return parsed
+
+
+def _check_combinations(scenario, variations, controllers=(None,)) -> None:
+    """Validate every run of a batch before the cluster starts (one ``error:`` line for the first bad one)."""
+    keys = [key for key, _ in variations]
+    for controller in controllers:
+        for combination in itertools.product(*[values for _, values in variations]):
+            changes = dict(zip(keys, combination))
+            if controller is not None:
+                changes["controller.name"] = controller
+            scenario.with_(changes)
 
 
 def _count(variations) -> int:
@@ -150,25 +163,26 @@ def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, f
                     connect_timeout, progress: bool) -> None:
     """Run SCENARIO with several controllers and print one table; writes comparison.json, comparison.png
     (a box per controller) and each run."""
-    from ..runs.report import run_comparison
+    from ..runs.compare import compare
     from ..sim.scenario import load_scenario
     names = _controllers(controllers)
     extra = list(overrides) + ([f"seed={seed}"] if seed is not None else [])
-    scenarios = {name: load_scenario(scenario, overrides=extra + [f'controller.name="{name}"']) for name in names}
-    base = Path(out_dir) if out_dir is not None else Path("runs") / f"{scenarios[names[0]].name}-compare"
+    resolved = load_scenario(scenario, overrides=extra)
+    _check_combinations(resolved, [], names)
+    base = Path(out_dir) if out_dir is not None else Path("runs") / f"{resolved.name}-compare"
     with _client(workers, scheduler, connect_timeout) as client:
         bar = _Progress(len(names), enabled=progress, describe=lambda row: f"{row['controller']}: {_status(row)}")
         try:
             with locked(base):
-                reports = run_comparison(scenarios, base, figures=figures, client=client, summary_figure=True,
-                                         on_run=bar)
+                reports = compare(resolved, base, controllers=names, figures=figures, client=client,
+                                  summary_figure=True, on_run=bar)
         except OSError as exc:
             raise _out_error(exc) from None
         finally:
             bar.close()
     table = Table("controller", "RMS pos (mm)", "max pos (mm)", "RMS orient (°)", "at end (mm)",
                   "peak after step (mm)", "RMS τ (N·m)", "peak τ (N·m)", "status",
-                  title=f"{scenarios[names[0]].name}: same noise draw and force for every controller")
+                  title=f"{resolved.name}: same noise draw and force for every controller")
     for name, report in reports.items():
         metrics = report.metrics
         table.add_row(name, *[_cell(metrics.get(key)) for key in (
@@ -202,7 +216,7 @@ def sweep_command(scenario: str, variations, controller, out_dir, overrides, res
                   scheduler, connect_timeout, progress: bool) -> None:
     """Run SCENARIO for every combination of --vary values; print one table, write sweep.csv, sweep.json and
     sweep.png."""
-    from ..runs.report import run_sweep
+    from ..runs.sweep import sweep
     from ..sim.scenario import load_scenario
     parsed = _variations(variations)
     count = _count(parsed)
@@ -217,16 +231,12 @@ def sweep_command(scenario: str, variations, controller, out_dir, overrides, res
         values = ", ".join(f"{key}={row[key]}" for key in keys)
         return f"run {row['run']:3d} {values}: {_status(row)}, RMS pos {_cell(row['rms_position_error_mm'])} mm"
 
-    def load(extra):
-        return load_scenario(scenario, overrides=base + extra)
-
-    for combination in itertools.product(*[values for _, values in parsed]):  # all valid before the cluster starts
-        load([f"{key}={value}" for key, value in zip(keys, combination)])
+    _check_combinations(first, parsed)
     with _client(workers, scheduler, connect_timeout) as client:
         bar = _Progress(count, enabled=progress, describe=describe)
         try:
             with locked(folder):
-                rows = run_sweep(load, parsed, folder, on_run=bar, client=client, resume=resume, figures=figures)
+                rows = sweep(first, parsed, folder, on_run=bar, client=client, resume=resume, figures=figures)
         except OSError as exc:
             raise _out_error(exc) from None
         finally:
@@ -270,8 +280,9 @@ def montecarlo_command(scenario: str, seeds: str, controllers, variations, overr
     """Run SCENARIO over --seeds for every controller and combination of --vary values; write runs.csv (one row
     per run), montecarlo.csv and montecarlo.json (one row per group: runs, failed, and the mean, std, min, max,
     5/50/95 % quantiles of every numeric metric over the completed runs) and the box plots."""
-    from ..runs.montecarlo import parse_seeds, run_montecarlo
+    from ..runs.montecarlo import montecarlo
     from ..sim.scenario import load_scenario
+    from .parsing import parse_seeds
     try:
         seed_list = parse_seeds(seeds)
     except ValueError as exc:
@@ -290,17 +301,11 @@ def montecarlo_command(scenario: str, seeds: str, controllers, variations, overr
         return (f"{row['controller']}{values}, seed {row['seed']}: {_status(row)}, "
                 f"RMS pos {_cell(row.get('rms_position_error_mm'))} mm")
 
-    def load(extra):
-        return load_scenario(scenario, overrides=list(overrides) + extra)
-
-    for controller in names or [None]:  # every group valid before the cluster starts (the seeds are)
-        for combination in itertools.product(*[values for _, values in parsed]):
-            load([f"{key}={value}" for key, value in zip(keys, combination)]
-                 + ([f'controller.name="{controller}"'] if controller is not None else []))
+    _check_combinations(first, parsed, names or [None])  # every group valid before the cluster starts
     with _client(workers, scheduler, connect_timeout) as client:
         bar = _Progress(count, enabled=progress, describe=describe)
         try:
-            result = run_montecarlo(load, seed_list, folder, controllers=names, variations=parsed, client=client,
+            result = montecarlo(first, seed_list, folder, controllers=names, variations=parsed, client=client,
                                     resume=resume, on_run=bar, figures=figures)
         except OSError as exc:
             raise _out_error(exc) from None

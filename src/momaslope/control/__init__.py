@@ -6,7 +6,8 @@ from .anfc import ANFC, DEFAULT_INPUTS, INPUT_BLOCKS
 from .base import ControlOutput, Controller
 from .baselines import ComputedTorque, SlidingMode, TaskSpacePID
 from .nfs import NeuralFuzzySystem
+from .null_space import NullSpaceController
 from .task_space import TaskSpaceController
 
 __all__ = ["ANFC", "ComputedTorque", "ControlOutput", "Controller", "DEFAULT_INPUTS", "INPUT_BLOCKS",
-           "NeuralFuzzySystem", "Reference", "SlidingMode", "TaskSpaceController", "TaskSpacePID"]
+           "NeuralFuzzySystem", "NullSpaceController", "Reference", "SlidingMode", "TaskSpaceController", "TaskSpacePID"]

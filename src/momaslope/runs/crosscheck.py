@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import SlopeModel
-from ..sim.scenario import Scenario, scenario_from_dict
+from ..sim.scenario import Scenario
 from ..sim.simulator import Result
 from ..sim.contact_log import contact_columns
 from .folders import write_metrics
@@ -38,7 +38,8 @@ from .report import RunReport, run_to_folder
 __all__ = ["CrosscheckReport", "crosscheck", "crosscheck_summary", "table_rows",
            "CROSSCHECK_FILES"]
 
-CROSSCHECK_FILES = ("crosscheck.json", "crosscheck.csv", "crosscheck.png")
+CROSSCHECK_JSON, CROSSCHECK_CSV, CROSSCHECK_PNG = "crosscheck.json", "crosscheck.csv", "crosscheck.png"
+CROSSCHECK_FILES = (CROSSCHECK_JSON, CROSSCHECK_CSV, CROSSCHECK_PNG)
 _POSITION = ("p_x", "p_y", "p_z")
 _CONTACTS = ("L", "R", "C")
 
@@ -51,12 +52,6 @@ class CrosscheckReport:
     mujoco: RunReport
     summary: dict
     folder: Path
-
-
-def _with_plant(scenario: Scenario, plant: str) -> Scenario:
-    data = scenario.to_dict()
-    data.setdefault("integration", {})["plant"] = plant
-    return scenario_from_dict(data, source=f"{scenario.name} ({plant} plant)")
 
 
 def _rms(values: np.ndarray) -> float:
@@ -200,7 +195,7 @@ def crosscheck(scenario: Scenario, out_dir: str | Path, *, figures: bool = True,
         If ``out_dir`` cannot be written.
     """
     folder = Path(out_dir)
-    scenarios = {"model": _with_plant(scenario, "model"), "mujoco": _with_plant(scenario, "mujoco")}
+    scenarios = {plant: scenario.with_({"integration.plant": plant}) for plant in ("model", "mujoco")}
     reports = {name: run_to_folder(item, folder / name, figures=figures, progress=progress)
                for name, item in scenarios.items()}
     plant = SlopeModel(_robot_of(scenario), scenario.slope_deg)
@@ -211,14 +206,14 @@ def crosscheck(scenario: Scenario, out_dir: str | Path, *, figures: bool = True,
     summary["controller"] = scenario.controller.name
     summary["model"] = reports["model"].metrics
     summary["mujoco"] = reports["mujoco"].metrics
-    write_metrics(folder / "crosscheck.json", summary)
+    write_metrics(folder / CROSSCHECK_JSON, summary)
     rows = _table_rows(summary)
-    with open(folder / "crosscheck.csv", "w") as handle:
+    with open(folder / CROSSCHECK_CSV, "w") as handle:
         handle.write("quantity,model,mujoco\n")
         for row in rows:
             handle.write(",".join(f'"{cell}"' for cell in row) + "\n")
     if figures and reports["model"].result.time.size > 1 and reports["mujoco"].result.time.size > 1:
-        _figure(folder / "crosscheck.png", reports["model"].result, reports["mujoco"].result, series,
+        _figure(folder / CROSSCHECK_PNG, reports["model"].result, reports["mujoco"].result, series,
                 f"{scenario.name} / {scenario.controller.name}: model vs MuJoCo (μ = {scenario.ground.friction:g})")
     return CrosscheckReport(model=reports["model"], mujoco=reports["mujoco"], summary=summary, folder=folder)
 

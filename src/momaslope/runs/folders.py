@@ -22,9 +22,11 @@ import numpy as np
 from ..sim.simulator import Result
 
 __all__ = ["OutputFolder", "FolderLock", "FolderBusy", "write_timeseries", "write_metrics", "write_text_atomic",
-           "TIMESERIES", "METRICS", "SCENARIO", "LOCK"]
+           "TIMESERIES", "METRICS", "SCENARIO", "LOCK", "ANIMATION"]
 
 TIMESERIES, METRICS, SCENARIO, LOCK = "timeseries.csv", "metrics.json", "scenario.toml", ".momaslope.lock"
+#: The 3-D animation a run folder may hold (``momaslope animate``, :mod:`momaslope.viz`).
+ANIMATION = "animation.html"
 
 
 class FolderBusy(OSError):

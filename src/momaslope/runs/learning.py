@@ -21,9 +21,10 @@ from ..sim.scenario import Scenario
 from ..sim.simulator import Result, RunStatus, column_names
 from ..analysis.metrics import compute_metrics
 
-__all__ = ["exact_g", "g_error", "TrialRecord", "learning_trials", "LEARNING_COLUMNS"]
+__all__ = ["exact_g", "g_error", "TrialRecord", "learning_trials", "LEARNING_COLUMNS", "LEARNING_CSV", "LEARNING_PNG"]
 
 #: Columns of ``learning.csv``, one row per trial.
+LEARNING_CSV, LEARNING_PNG = "learning.csv", "learning.png"
 LEARNING_COLUMNS = ("trial", "rms_position_error_mm", "max_position_error_mm", "rms_g_error")
 
 
@@ -108,7 +109,7 @@ def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, vary_s
         raise ScenarioError(f"trials must be an integer >= 1, got {trials!r}")
     records, carried = [], None
     for trial in range(1, trials + 1):
-        trial_scenario = _with_seed(scenario, scenario.seed + trial - 1) if vary_seed else scenario
+        trial_scenario = scenario.with_(seed=scenario.seed + trial - 1) if vary_seed else scenario
         setup = build_run(trial_scenario)
         if carried is not None:
             setup.controller.nfs.restore(carried)
@@ -126,20 +127,12 @@ def learning_trials(scenario: Scenario, trials: int, *, g_every: int = 1, vary_s
     return records
 
 
-def _with_seed(scenario: Scenario, seed: int) -> Scenario:
-    from ..sim.scenario import apply_overrides, scenario_from_dict
-    data = apply_overrides(scenario.to_dict(), [f"seed={seed}"])
-    return scenario_from_dict(data, source=f"{scenario.name} with seed {seed}")
-
-
 def baseline_levels(scenario: Scenario, controllers=("pid", "computed-torque")) -> dict:
     """{controller: (RMS, max position error in mm)} of ``scenario`` run with each baseline controller (same
     noise draw and duration; computed torque uses the exact plant model)."""
-    from ..sim.scenario import apply_overrides, scenario_from_dict
     levels = {}
     for name in controllers:
-        data = apply_overrides(scenario.to_dict(), [f'controller.name="{name}"'])
-        candidate = scenario_from_dict(data, source=f"{scenario.name} with {name}")
+        candidate = scenario.with_({"controller.name": name})
         setup = build_run(candidate)
         result = run_scenario(candidate, setup=setup)
         metrics = compute_metrics(result, torque_limits=setup.robot.torque_limits, n_joints=setup.plant.n_joints,
@@ -158,7 +151,7 @@ def write_learning(records: list[TrialRecord], folder, *, levels: dict | None = 
     from matplotlib.figure import Figure
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    csv_path, png_path = folder / "learning.csv", folder / "learning.png"
+    csv_path, png_path = folder / LEARNING_CSV, folder / LEARNING_PNG
     with open(csv_path, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(LEARNING_COLUMNS))
         writer.writeheader()

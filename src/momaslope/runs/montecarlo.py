@@ -1,5 +1,5 @@
 """Monte Carlo batches: the same scenario over many seeds, per controller and per combination of varied values,
-aggregated per group; and the ranges (``1..100``, ``0..40:5``) the command line accepts.
+aggregated per group.
 
 Each run is a task of :func:`~momaslope.runs.batch.run_batch`; a group is one controller × one combination
 of the varied values, its runs are the seeds. The statistics of a group are over its *completed* runs
@@ -12,103 +12,25 @@ import csv
 import itertools
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..sim.scenario import Scenario, as_scenario
+from .batch import RunTask, run_batch
 from .folders import write_metrics
-from .report import split_values, sweep_row
+from .sweep import SWEEP_PNG, sweep_row, variation_list
 
-__all__ = ["parse_range", "parse_seeds", "expand_values", "numeric_metric_names", "aggregate", "run_montecarlo",
-           "MonteCarlo", "STATISTICS", "MONTECARLO_CSV", "MONTECARLO_JSON", "RUNS_CSV", "MAX_RANGE"]
+__all__ = ["montecarlo", "numeric_metric_names", "aggregate", "MonteCarlo", "STATISTICS", "MONTECARLO_CSV",
+           "MONTECARLO_JSON", "MONTECARLO_PNG", "RUNS_CSV"]
 
-MONTECARLO_CSV, MONTECARLO_JSON, RUNS_CSV = "montecarlo.csv", "montecarlo.json", "runs.csv"
+MONTECARLO_CSV, MONTECARLO_JSON, MONTECARLO_PNG, RUNS_CSV = "montecarlo.csv", "montecarlo.json", "montecarlo.png", "runs.csv"
 #: Suffixes of the aggregate columns, in order (``q05`` etc. are the 5 %, 50 %, 95 % quantiles).
 STATISTICS = ("mean", "std", "min", "max", "q05", "q50", "q95")
-#: Most values one range may expand to.
-MAX_RANGE = 100_000
 #: Numeric metrics that label a run rather than measure it (not aggregated).
 _LABELS = ("seed", "slope_deg", "failure_time_s")
-_RANGE = re.compile(r"^\s*(?P<start>[^.:\s][^:]*?)\s*\.\.\s*(?P<stop>[^:]+?)\s*(?::\s*(?P<step>.+?))?\s*$")
-
-
-def _number(text: str):
-    try:
-        return int(text)
-    except ValueError:
-        return float(text)
-
-
-def parse_range(text: str) -> list:
-    """The values of ``START..STOP`` or ``START..STOP:STEP`` (both ends included, step 1 by default).
-
-    Integers give integers (``1..5`` → 1, 2, 3, 4, 5); a float anywhere gives floats, each rounded to 12
-    significant digits so that ``0..1:0.1`` ends at 1.0 exactly. Text that is not a range gives ``[text]``.
-
-    Raises
-    ------
-    ValueError
-        For a range whose ends or step are not numbers, a step ≤ 0, an end below the start, or more than
-        :data:`MAX_RANGE` values.
-    """
-    match = _RANGE.match(text)
-    if match is None:
-        return [text]
-    try:
-        start, stop = _number(match["start"]), _number(match["stop"])
-        step = _number(match["step"]) if match["step"] is not None else 1
-    except ValueError:
-        raise ValueError(f"'{text}' is not a range START..STOP or START..STOP:STEP of numbers") from None
-    if not all(math.isfinite(value) for value in (start, stop, step)):
-        raise ValueError(f"'{text}': the ends and the step must be finite")
-    if step <= 0:
-        raise ValueError(f"'{text}': the step must be > 0")
-    if stop < start:
-        raise ValueError(f"'{text}': the end {stop} is below the start {start}")
-    count = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
-    if count > MAX_RANGE:
-        raise ValueError(f"'{text}': {count} values; at most {MAX_RANGE}")
-    if all(isinstance(value, int) for value in (start, stop, step)):
-        return list(range(start, stop + 1, step))
-    return [float(f"{start + k * step:.12g}") for k in range(count)]
-
-
-def expand_values(text: str) -> list[str]:
-    """``--vary`` values: comma-separated items (:func:`~momaslope.runs.report.split_values`), each a
-    value or a range (:func:`parse_range`), as the texts of ``key=value`` overrides."""
-    values = []
-    for item in split_values(text):
-        values.extend(item if isinstance(value, str) else repr(value) for value in parse_range(item))
-    return values
-
-
-def parse_seeds(text: str) -> list[int]:
-    """Seeds as ``1..100``, ``1,5,9``, ``1..10:3`` or a mix; each an integer in [0, 2**63 − 1], no repeats.
-
-    Raises
-    ------
-    ValueError
-        For anything else.
-    """
-    seeds = []
-    for item in split_values(text):
-        for value in parse_range(item):
-            if isinstance(value, str):
-                try:
-                    value = int(value)
-                except ValueError:
-                    raise ValueError(f"'{item}' is not a seed (an integer) or a range of seeds such as 1..100") \
-                        from None
-            if not isinstance(value, int) or not 0 <= value <= 2**63 - 1:
-                raise ValueError(f"'{item}': seeds are integers from 0 to 2**63 - 1")
-            seeds.append(value)
-    if not seeds:
-        raise ValueError("no seeds given; e.g. 1..100")
-    repeated = sorted({seed for seed in seeds if seeds.count(seed) > 1})
-    if repeated:
-        raise ValueError(f"seed(s) {', '.join(map(str, repeated[:5]))} given twice")
-    return seeds
 
 
 def numeric_metric_names(rows: list[dict]) -> list[str]:
@@ -177,18 +99,17 @@ def _write_csv(path: Path, rows: list[dict], fieldnames: list[str]) -> None:
         writer.writerows(rows)
 
 
-def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: list[str] | None = None,
-                   variations: list[tuple[str, list[str]]] = (), client=None, resume: bool = False,
-                   on_run=None, figures: bool = True) -> MonteCarlo:
-    """Run the scenario for every controller × combination of ``variations`` × seed, aggregate per group.
+def montecarlo(scenario: Scenario | str | Path, seeds, out_dir: str | Path, *,
+               controllers: Sequence[str] | None = None, variations=(), client=None, resume: bool = False,
+               on_run=None, figures: bool = True) -> MonteCarlo:
+    """Run ``scenario`` for every controller × combination of ``variations`` × seed, aggregated per group.
 
     Parameters
     ----------
-    load
-        ``load(overrides)`` returns the validated scenario for a list of ``key=value`` overrides; every run
-        is validated before anything runs.
+    scenario
+        A :class:`~momaslope.sim.scenario.Scenario`, or a builtin name or TOML path.
     seeds
-        The seeds of every group.
+        The seeds of every group (integers, no repeats).
     out_dir
         Runs go to ``out_dir/<controller>/[<key>-<value>_...]/seed-<seed>/``; ``runs.csv``, ``montecarlo.csv``,
         ``montecarlo.json`` and, with ``figures``, ``montecarlo.png`` (and ``sweep.png`` with variations) next
@@ -196,13 +117,15 @@ def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: 
     controllers
         Controller names (``None``: the scenario's own).
     variations
-        [(key, [value texts])], a Cartesian product, as for :func:`~momaslope.runs.report.run_sweep`.
+        {dotted key: [values]} (or [(key, values)]), a Cartesian product, as for :func:`~momaslope.runs.sweep.sweep`;
+        every run is validated before anything runs.
     client, resume
         As for :func:`~momaslope.runs.batch.run_batch`.
     on_run
         ``on_run(row)`` as each run finishes (the row of ``runs.csv``).
     """
-    from .batch import RunTask, run_batch
+    scenario = as_scenario(scenario)
+    variations = variation_list(variations)
     out_dir = Path(out_dir)
     keys = [key for key, _ in variations]
     combinations = list(itertools.product(*[values for _, values in variations]))
@@ -210,16 +133,16 @@ def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: 
     for controller in (controllers or [None]):
         for combination in combinations:
             for seed in seeds:
-                extra = [f"{key}={value}" for key, value in zip(keys, combination)] + [f"seed={seed}"]
+                changes = {**dict(zip(keys, combination)), "seed": seed}
                 if controller is not None:
-                    extra.append(f'controller.name="{controller}"')
-                scenario = load(extra)
-                name = scenario.controller.name
+                    changes["controller.name"] = controller
+                run = scenario.with_(changes)
+                name = run.controller.name
                 part = "_".join(_folder_part(f"{key}-{value}") for key, value in zip(keys, combination))
                 folder = out_dir / _folder_part(name) / part / f"seed-{seed}" if part else \
                     out_dir / _folder_part(name) / f"seed-{seed}"
                 plan.append(({"controller": name, **dict(zip(keys, combination)), "seed": seed},
-                             RunTask(scenario, folder)))
+                             RunTask(run, folder)))
 
     def row_of(outcome):
         labels = plan[outcome.index][0]
@@ -245,10 +168,9 @@ def run_montecarlo(load, seeds: list[int], out_dir: str | Path, *, controllers: 
                              "statistics": list(STATISTICS), "groups": groups})
     if figures:
         from ..analysis.batch_plots import plot_boxes, plot_sweep
-        name = plan[0][1].scenario.name if plan else ""
-        files.append(plot_boxes(out_dir / "montecarlo.png", rows, group_keys,
-                                title=f"{name}: {len(seeds)} seeds per box"))
+        files.append(plot_boxes(out_dir / MONTECARLO_PNG, rows, group_keys,
+                                title=f"{scenario.name}: {len(seeds)} seeds per box"))
         if keys:
-            files.append(plot_sweep(out_dir / "sweep.png", rows, keys[0], line_keys=["controller", *keys[1:]]))
+            files.append(plot_sweep(out_dir / SWEEP_PNG, rows, keys[0], line_keys=["controller", *keys[1:]]))
     return MonteCarlo(runs=[{key: value for key, value in row.items() if key != "metrics"} for row in rows],
                       groups=groups, group_keys=group_keys, metrics=metrics, files=files)

@@ -24,7 +24,7 @@ from ..errors import ScenarioError
 from .trajectory import TrajectoryParameters
 
 __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
-           "apply_overrides", "CONTROLLER_NAMES"]
+           "apply_overrides", "parse_value", "as_scenario", "CONTROLLER_NAMES"]
 
 _DATA = "momaslope.sim.data"
 CONTROLLER_NAMES = ("anfc", "pid", "computed-torque", "sliding-mode")
@@ -282,6 +282,36 @@ class Scenario(_Strict):
         """The fully resolved scenario as plain data (TOML-writable: ``None`` entries are omitted)."""
         return _drop_none(self.model_dump(by_alias=True))
 
+    def with_(self, changes: dict | None = None, /, **fields) -> "Scenario":
+        """A validated copy with some fields changed; this scenario is not touched.
+
+        Keys are dotted paths (``"integration.plant"``) or top-level names; values are used as they are (a dict
+        for a table replaces the keys it names and keeps the others). Text overrides as on the command line
+        (``--set key=value``) go through :func:`apply_overrides` instead.
+
+        >>> paper.with_({"integration.plant": "mujoco"}, duration_s=2.0)  # doctest: +SKIP
+
+        Raises
+        ------
+        ScenarioError
+            Naming the field, as for a scenario file.
+        """
+        data = self.to_dict()
+        for key, value in {**(changes or {}), **fields}.items():
+            parts = key.split(".")
+            target = data
+            for part in parts[:-1]:
+                child = target.setdefault(part, {})
+                if not isinstance(child, dict):
+                    raise ScenarioError(f"with_ '{key}': '{part}' is not a table")
+                target = child
+            if isinstance(value, dict) and isinstance(target.get(parts[-1]), dict):
+                target[parts[-1]] = _merge(target[parts[-1]], value)
+            else:
+                target[parts[-1]] = copy.deepcopy(value)
+        described = ", ".join(f"{key}={value!r}" for key, value in {**(changes or {}), **fields}.items())
+        return scenario_from_dict(data, source=f"{self.name} with {described}")
+
 
 def _drop_none(value):
     if isinstance(value, dict):
@@ -323,7 +353,8 @@ def builtin_scenarios() -> list[str]:
                   if entry.name.endswith(".toml"))
 
 
-def _parse_value(text: str):
+def parse_value(text: str):
+    """A ``--set`` value: TOML (``0.5``, ``true``, ``[1, 2]``, ``\"pid\"``), or a bare word as a string."""
     try:
         return tomllib.loads(f"value = {text}")["value"]
     except tomllib.TOMLDecodeError:
@@ -351,7 +382,7 @@ def apply_overrides(data: dict, overrides: list[str], *, source: str = "--set") 
             if not isinstance(child, dict):
                 raise ScenarioError(f"{source} '{override}': '{part}' is not a table")
             target = child
-        target[parts[-1]] = _parse_value(text.strip())
+        target[parts[-1]] = parse_value(text.strip())
     return data
 
 
@@ -411,3 +442,8 @@ def scenario_to_toml(scenario: Scenario) -> str:
               "# Rerun with: momaslope run scenario.toml\n")
     return header + tomli_w.dumps(scenario.to_dict())
 
+
+
+def as_scenario(scenario: "Scenario | str | Path") -> Scenario:
+    """``scenario`` itself, or the scenario it names (a builtin name or a TOML path, :func:`load_scenario`)."""
+    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)

@@ -35,13 +35,13 @@ from ..errors import ScenarioError
 from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from ..robot.description import RobotDescription
+from ..runs.folders import ANIMATION
 from .meshes import ThreeGeometry
 
 __all__ = ["RunFolderError", "RunData", "RobotGeometry", "MeshPart", "AnimationFrames", "CONTACT_COLUMNS",
            "ANIMATION", "load_run", "robot_geometry", "sample_rows", "animation_frames", "write_animation_html",
            "render_video", "animate_run", "margin_colour", "read_animation_data"]
 
-ANIMATION = "animation.html"
 #: Columns of the contact forces (N, along +Z_S) and the ZMP's signed distance to the support triangle (m).
 CONTACT_COLUMNS = ("normal_force_left_n", "normal_force_right_n", "normal_force_caster_n", "zmp_margin_m")
 _POSITION = ("p_x", "p_y", "p_z")
