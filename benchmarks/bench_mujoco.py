@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import header, record  # noqa: E402
 
-from momaslope.sim.mujoco_plant import SETTLE_S, MujocoRobot  # noqa: E402
+from momaslope.mujoco.robot import SETTLE_S, MujocoRobot  # noqa: E402
 from momaslope.sim.run import build_run, run_scenario  # noqa: E402
 from momaslope.sim.scenario import load_scenario  # noqa: E402
 

@@ -43,7 +43,7 @@ PROBE = textwrap.dedent("""
     nfs = NeuralFuzzySystem(np.zeros((2, 3, 4)), np.ones((2, 3, 4)), np.zeros((2, 3)))
     nfs(np.ones(4)); nfs.rates(np.ones(4), np.ones(2), 0.1, 0.1, 0.1); nfs.adapt(np.ones(4), np.ones(2), 1e-3, 0.1, 0.1, 0.1)
     from momaslope.control.law import NFS_HOLD, make_law_workspace
-    from momaslope.sim.compiled_loop import law_period  # the MuJoCo loop's law call
+    from momaslope.sim.law_stepper import law_period  # the MuJoCo loop's law call
     setup = build_run(load_scenario("paper", overrides=["duration_s=0.002"]))
     law, plant = setup.controller.compiled_law(), setup.plant
     m, robot_model = law.gains.rows.size, CompiledModel.from_model(plant)

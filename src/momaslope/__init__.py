@@ -26,7 +26,7 @@ _EXPORTS = {
     # scenarios and runs
     "load_scenario": "momaslope.sim.scenario", "builtin_scenarios": "momaslope.sim.scenario",
     "Scenario": "momaslope.sim.scenario",
-    "run_scenario": "momaslope.sim.run", "Result": "momaslope.sim.simulator", "RunStatus": "momaslope.sim.simulator",
+    "run_scenario": "momaslope.sim.run", "Result": "momaslope.sim.result", "RunStatus": "momaslope.sim.result",
     "run_to_folder": "momaslope.runs.report", "RunReport": "momaslope.runs.report",
     # studies
     "compare": "momaslope.runs.compare", "sweep": "momaslope.runs.sweep", "montecarlo": "momaslope.runs.montecarlo",

@@ -9,10 +9,13 @@ import pytest
 
 from momaslope import ScenarioError, SlopeModel, load_scenario
 from momaslope.analysis.contact import contact_metrics
-from momaslope.sim.contact_log import CONTACT_COLUMNS, contact_columns, with_contact
 from momaslope.cli import main
+from momaslope.sim.contact_log import contact_columns
+from momaslope.sim.log_layout import CONTACT_COLUMNS, LogLayout, column_names
+from momaslope.sim.loop import LoopPlan, run_loop
+from momaslope.sim.plants import ModelPlant
+from momaslope.sim.result import Result, SimulationSettings
 from momaslope.sim.scenario import Ground
-from momaslope.sim.simulator import Result, SimulationSettings, column_names
 
 from ..helpers import REDUCED
 from ..model.test_contact import _static_normals_by_hand
@@ -53,17 +56,51 @@ def test_columns_at_rest_match_the_hand_moment_balance(robot):
         np.testing.assert_allclose(got, expected, atol=1e-6)
 
 
-def test_stop_cuts_at_the_first_violation_and_report_keeps_everything(robot):
+class _Replay:
+    """A stepper (the loop skeleton's protocol) that logs the rows of a hand-made Result, one per step."""
+
+    chunk_steps = 2  # the contact check of "stop" runs between chunks: a violation is found mid-run
+
+    def __init__(self, result):
+        self.result = result
+
+    def prepare(self):
+        return (), 0.0
+
+    def advance(self, begin, end, log):
+        for k in range(begin, end):
+            row = log.next_row()
+            for name, values in self.result.columns.items():
+                row[log.layout.columns.index(name)] = values[k]
+            log.commit()
+
+    def complete(self, log):
+        pass
+
+    def finish(self, completed):
+        pass
+
+
+def _replayed(model, result, friction, on_violation):
+    plant = ModelPlant(model, friction=friction)
+    steps = result.time.size - 1
+    settings = SimulationSettings(duration_s=0.1 * steps, control_period_s=0.1, log_period_s=0.1)
+    return run_loop(_Replay(result), plant, LoopPlan.from_settings(settings), settings,
+                    stop_on_violation=on_violation == "stop")
+
+
+def test_stop_ends_at_the_first_violation_and_report_keeps_everything(robot):
     model = SlopeModel(robot, 30.0)
     # facing uphill the start pose stands (μ_req 0.89); across the slope the caster lifts
-    result = _held_still_result(model, [0, 30, 30, 180], [0.0, 0.0, 90.0, 0.0])
-    reported = with_contact(result, model, Ground(friction=1.0))
-    assert reported.status == "completed" and reported.time.size == 4
-    stopped = with_contact(result, model, Ground(friction=1.0, on_violation="stop"))
+    result = _held_still_result(model, [0, 30, 30, 180], [0.0, 0.0, 90.0, 0.0, 0.0])
+    reported = _replayed(model, result, 1.0, "report")
+    assert reported.status == "completed" and reported.time.size == 5
+    assert reported.columns["normal_force_caster_n"][2] < 0 < reported.columns["normal_force_caster_n"][3]
+    stopped = _replayed(model, result, 1.0, "stop")
     assert stopped.status == "stopped" and stopped.time.size == 3
     assert stopped.failure.time_s == pytest.approx(0.2) and stopped.simulated_s == pytest.approx(0.2)
     assert "lift-off" in stopped.failure.cause and "caster" in stopped.failure.cause
-    slipped = with_contact(result, model, Ground(friction=0.8, on_violation="stop"))
+    slipped = _replayed(model, result, 0.8, "stop")
     assert slipped.time.size == 1 and "wheel slip" in slipped.failure.cause and "> μ = 0.8" in slipped.failure.cause
 
 

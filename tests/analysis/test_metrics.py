@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from momaslope.analysis.metrics import compute_metrics
-from momaslope.sim.simulator import Result, SimulationSettings, column_names
+from momaslope.sim.result import Result, SimulationSettings
+from momaslope.sim.log_layout import column_names
 
 
 def synthetic_result(time, position_error_m, torque=1.0):

@@ -101,6 +101,7 @@ def test_signals_stop_runs_cleanly_and_keep_the_log(tmp_path):
     cases = {  # name: (command, signal, the folder holding the interrupted run)
         "run-int": (["run", "paper", "--no-figures"], signal.SIGINT, ""),
         "run-term": (["run", "paper"], signal.SIGTERM, ""),
+        "run-mujoco-int": (["run", "paper", "--no-figures", "--set", 'integration.plant="mujoco"'], signal.SIGINT, ""),
         # batches in this process (--workers 0): on a Dask cluster a signal cancels the runs in flight instead
         "sweep-term": (["sweep", "paper", "--vary", "seed=1,2", "--workers", "0"], signal.SIGTERM, "000"),
         "compare-int": (["compare", "paper", "--controllers", "pid,sliding-mode", "--workers", "0"], signal.SIGINT,

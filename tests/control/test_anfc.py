@@ -7,7 +7,7 @@ import pytest
 
 from momaslope import SlopeModel
 from momaslope.control.anfc import ANFC, DEFAULT_INPUTS
-from momaslope.control.base import Controller
+from momaslope.control.protocol import Controller
 from momaslope.control.error_system import error_system, pose_error
 from momaslope.control.nfs import NeuralFuzzySystem
 from momaslope.reference import Reference

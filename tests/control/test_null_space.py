@@ -160,7 +160,7 @@ def test_redundant_anfc_tracks_a_short_run():
     result = run_scenario(load_scenario("steep-redundant", overrides=[
         'controller.name="anfc"', "duration_s=0.3", "initial.platform_offset_m=[0.005, 0.0]"]))
     assert result.status == "completed"
-    error = np.linalg.norm(result.block("e_", ["p_x", "p_y", "p_z"]), axis=1)
+    error = np.linalg.norm(result.get("error")[:, :3], axis=1)
     assert error[0] > 4e-3 and error[-1] < 0.75 * error[0]
-    assert np.abs(result.block("e_", ["euler_phi", "euler_theta", "euler_psi"])).max() < np.radians(1.0)
-    assert np.abs(result.block("ctrl_tau_null_", [str(i) for i in range(8)])).max() > 0.1  # the self-motion torque acted
+    assert np.abs(result.get("error")[:, 3:]).max() < np.radians(1.0)
+    assert np.abs(result.signal("tau_null")).max() > 0.1  # the self-motion torque acted

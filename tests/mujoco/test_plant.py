@@ -15,7 +15,7 @@ from momaslope.cli import main
 from momaslope.errors import ScenarioError
 from momaslope.model.kinematics import forward_kinematics
 from momaslope.mujoco import robot_mjcf
-from momaslope.sim.mujoco_plant import MujocoRobot
+from momaslope.mujoco.robot import MujocoRobot
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 
@@ -82,9 +82,9 @@ def test_closed_loop_on_mujoco_tracks_like_the_model():
     model = _run("model", "duration_s=0.05")
     mj = _run("mujoco", "duration_s=0.05", "ground.friction=2.0")
     assert mj.status == "completed"
-    error = np.linalg.norm(mj.block("e_", ["p_x", "p_y", "p_z"]), axis=1) * 1e3
+    error = np.linalg.norm(mj.get("error")[:, :3], axis=1) * 1e3
     assert error.max() < 0.2
-    difference = np.linalg.norm(model.block("", ["p_x", "p_y", "p_z"]) - mj.block("", ["p_x", "p_y", "p_z"]), axis=1)
+    difference = np.linalg.norm(model.get("pose")[:, :3] - mj.get("pose")[:, :3], axis=1)
     assert difference.max() * 1e3 < 0.2
     # the 20 N step acts: the force column is logged and MuJoCo's end-effector moved with it like the model's
     assert mj.columns["f_ext_x"][-1] == 20.0
@@ -106,8 +106,10 @@ def test_low_friction_slips_on_a_straight_climb():
 
 def test_on_violation_stop_ends_the_run():
     result = _run("mujoco", "duration_s=0.04", "ground.friction=0.5", 'ground.on_violation="stop"')
-    assert result.status == "diverged" and "contact violation" in result.failure.cause
+    # the same failure capture as the model plant's: status "stopped", the log ends at the first violation
+    assert result.status == "stopped" and "contact violation" in result.failure.cause
     assert result.failure.time_s < 0.04
+    assert result.time[-1] == result.failure.time_s == result.metadata["first_contact_violation_s"]
 
 
 @pytest.mark.parametrize("override, fragment", [

@@ -38,7 +38,7 @@ def test_g_hat_step_is_the_change_between_nfs_updates_and_within_the_bound(paper
     # independent of the loop's bookkeeping: with one NFS update per logged sample the logged step is the
     # difference of consecutive logged ĝ (the final sample evaluates afresh, so it is left out)
     np.testing.assert_allclose(step[2:-1], np.abs(np.diff(g_hat[:-1], axis=0))[1:], rtol=0, atol=1e-9)
-    metrics = nfs_smoothness_metrics(columns)
+    metrics = nfs_smoothness_metrics(result)
     assert metrics["max_g_hat_step"] < 0.05          # the stated bound (N per NFS update), README
     rules = np.column_stack([columns[f"ctrl_nfs_effective_rules_{k}"] for k in range(6)])
     assert np.all(rules >= 1.0 - 1e-12) and np.all(rules <= 200 + 1e-9)

@@ -1,4 +1,5 @@
-"""A KeyboardInterrupt inside either loop ends the run as ``interrupted`` with the rows logged so far."""
+"""A KeyboardInterrupt inside any loop, on either plant, ends the run as ``interrupted`` with the rows logged so far
+(the one failure capture of :func:`momaslope.sim.loop.run_loop`)."""
 
 import signal
 
@@ -6,19 +7,21 @@ import numpy as np
 import pytest
 
 from momaslope.errors import RunInterrupted
-from momaslope.sim.compiled_loop import CHUNK_STEPS
+from momaslope.sim import compiled_loop, law_stepper, python_loop
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
-from momaslope.sim.simulator import RunStatus
+from momaslope.sim.result import RunStatus
 
 
-@pytest.mark.parametrize("controller, engine, stop_after_s, exception", [
-    ("computed-torque", "python", 0.004, KeyboardInterrupt()),
-    ("pid", "compiled", CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),  # after the first chunk
+@pytest.mark.parametrize("controller, engine, plant, stop_after_s, exception", [  # each after its first chunk
+    ("computed-torque", "python", "model", python_loop.CHUNK_STEPS * 1e-5, KeyboardInterrupt()),
+    ("pid", "compiled", "model", compiled_loop.CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),
+    ("pid", "compiled", "mujoco", law_stepper.CHUNK_STEPS * 1e-5, KeyboardInterrupt()),
+    ("pid", "python", "mujoco", python_loop.CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),
 ])
-def test_an_interrupt_keeps_the_log_so_far(controller, engine, stop_after_s, exception):
+def test_an_interrupt_keeps_the_log_so_far(controller, engine, plant, stop_after_s, exception):
     scenario = load_scenario("paper", overrides=[f'controller.name="{controller}"', f'integration.engine="{engine}"',
-                                                 "duration_s=1",
+                                                 "duration_s=1", f'integration.plant="{plant}"',
                                                  "integration.reference_step_s=0.01", "integration.log_period_s=0.001"])
 
     def progress(t):
@@ -27,7 +30,7 @@ def test_an_interrupt_keeps_the_log_so_far(controller, engine, stop_after_s, exc
 
     result = run_scenario(scenario, progress=progress)
     assert result.metadata["engine"] == engine
-    assert result.status == RunStatus.INTERRUPTED
+    assert result.status == RunStatus.INTERRUPTED and isinstance(result.status, RunStatus)
     expected = "SIGTERM" if isinstance(exception, RunInterrupted) else "SIGINT"
     assert result.failure.cause == f"interrupted by {expected}"
     time = result.time

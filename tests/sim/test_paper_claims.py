@@ -12,7 +12,7 @@ SHORT = ["duration_s=1.5", "disturbances.force.start_s=0.5", "integration.log_pe
 
 
 def position_error_mm(result):
-    return 1e3 * np.linalg.norm(result.block("e_", ["p_x", "p_y", "p_z"]), axis=1)
+    return 1e3 * np.linalg.norm(result.get("error")[:, :3], axis=1)
 
 
 @pytest.fixture(scope="module")

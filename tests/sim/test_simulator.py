@@ -47,7 +47,7 @@ def test_continuous_mode_agrees_with_a_fast_sampled_controller():
     sampled = run("controller.name=pid")
     continuous = run("controller.name=pid", "integration.mode=continuous")
     assert continuous.status == "completed"
-    difference = np.abs(sampled.block("e_", ["p_x", "p_y", "p_z"]) - continuous.block("e_", ["p_x", "p_y", "p_z"]))
+    difference = np.abs(sampled.get("error")[:, :3] - continuous.get("error")[:, :3])
     assert difference.max() < 2e-5  # m; a ZOH at 10 µs vs the controller inside the ODE
 
 
@@ -90,7 +90,7 @@ def test_a_two_joint_arm_from_files_runs_with_task_indices(tmp_path, controller)
     result = run_scenario(scenario)
     assert result.status == "completed" and result.metadata["engine"] == "compiled"
     assert "q2" in result.columns and "q3" not in result.columns
-    assert np.abs(result.block("e_", ["p_x", "p_y", "p_z"])).max() < 0.01
+    assert np.abs(result.get("error")[:, :3]).max() < 0.01
 
 
 def test_missing_task_indices_for_a_two_joint_arm_is_named(tmp_path):
@@ -112,7 +112,7 @@ def test_an_unknown_payload_hurts_and_a_known_one_much_less():
         result = run_scenario(load_scenario("paper", overrides=["duration_s=0.3", "disturbances.force.enabled=false",
                                                                 "integration.log_period_s=0.001", *extra]))
         assert result.status == "completed"
-        return np.sqrt(np.mean(np.sum(result.block("e_", ["p_x", "p_y", "p_z"]) ** 2, axis=1)))
+        return np.sqrt(np.mean(np.sum(result.get("error")[:, :3] ** 2, axis=1)))
 
     bare, unknown = rms(), rms("payload.mass_kg=2.0")
     known = rms("payload.mass_kg=2.0", "payload.known_to_controllers=true")

@@ -15,7 +15,7 @@ from momaslope.viz.animation import CONTACT_COLUMNS, RunFolderError, animate_run
 from momaslope.cli import main
 from momaslope.model.kinematics import forward_kinematics
 from momaslope.sim.scenario import load_scenario, scenario_to_toml
-from momaslope.sim.simulator import column_names
+from momaslope.sim.log_layout import column_names
 
 from ..helpers import REDUCED
 from . import chromium

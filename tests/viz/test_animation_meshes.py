@@ -20,7 +20,7 @@ from momaslope import load_robot
 from momaslope.viz.animation import animate_run, read_animation_data
 from momaslope.cli import main
 from momaslope.robot import UrdfMeshWarning
-from momaslope.sim.simulator import column_names
+from momaslope.sim.log_layout import column_names
 
 from . import chromium
 from .test_animation import SLOPE_DEG, write_synthetic_run

@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from ..model.contact import CONTACT_NAMES
-from ..sim.contact_log import CONTACT_COLUMNS, contact_violations
-from ..sim.simulator import Result
+from ..sim.contact_log import contact_violations
+from ..sim.log_layout import CONTACT_DEMAND, CONTACT_FORCE_ANGLE, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
+from ..sim.result import Result
 
 __all__ = ["contact_metrics", "contact_summary_rows"]
 
@@ -21,7 +22,7 @@ def _argmin_time(time, values) -> tuple[float, float | None]:
 
 
 def contact_metrics(result: Result, friction: float) -> dict:
-    """Worst contact margins of a run with :data:`CONTACT_COLUMNS` (empty dict if it has none).
+    """Worst contact margins of a run with the ``contact`` block of its log (empty dict if it has none).
 
     Keys: ``min_normal_force_n`` and ``min_normal_force_time_s`` (per contact), ``max_friction_demand``
     and ``max_friction_demand_time_s`` (per wheel, over the samples where that wheel is loaded),
@@ -30,24 +31,24 @@ def contact_metrics(result: Result, friction: float) -> dict:
     (samples with a normal force ≤ 0), ``ground_friction``.
     """
     columns = result.columns
-    if CONTACT_COLUMNS[0] not in columns or result.time.size == 0:
+    if not result.layout.has("contact") or result.time.size == 0:
         return {}
     time = result.time
     metrics: dict = {"ground_friction": friction, "min_normal_force_n": {}, "min_normal_force_time_s": {},
                      "max_friction_demand": {}, "max_friction_demand_time_s": {}}
-    for name in CONTACT_NAMES:
-        value, at = _argmin_time(time, columns[f"normal_force_{name}_n"])
+    for name, column in zip(CONTACT_NAMES, CONTACT_NORMAL):
+        value, at = _argmin_time(time, columns[column])
         metrics["min_normal_force_n"][name], metrics["min_normal_force_time_s"][name] = value, at
-    for name in CONTACT_NAMES[:2]:
-        demand = columns[f"friction_demand_{name}"]
+    for name, column in zip(CONTACT_NAMES, CONTACT_DEMAND):
+        demand = columns[column]
         loaded = np.where(np.isfinite(demand), demand, -np.inf)
         index = int(np.argmax(loaded))
         finite = bool(np.isfinite(demand[index]))
         metrics["max_friction_demand"][name] = float(demand[index]) if finite else math.nan
         metrics["max_friction_demand_time_s"][name] = float(time[index]) if finite else None
-    metrics["min_zmp_margin_m"], metrics["min_zmp_margin_time_s"] = _argmin_time(time, columns["zmp_margin_m"])
+    metrics["min_zmp_margin_m"], metrics["min_zmp_margin_time_s"] = _argmin_time(time, columns[CONTACT_ZMP_MARGIN])
     metrics["min_force_angle_measure"], metrics["min_force_angle_measure_time_s"] = \
-        _argmin_time(time, columns["force_angle_measure"])
+        _argmin_time(time, columns[CONTACT_FORCE_ANGLE])
     lifted, slipping = contact_violations(columns, friction)
     metrics["slip_time_fraction"] = float(slipping.any(axis=1).mean())
     metrics["lift_off_time_fraction"] = float(lifted.any(axis=1).mean())

@@ -19,9 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sim.simulator import Result, column_names
+from ..control.anfc import RULES_SIGNAL, UPDATE_STEP_SIGNAL
+from ..sim.result import Result
 
-__all__ = ["compute_metrics", "MetricKey", "METRIC_KEYS", "POSITION", "EULER"]
+
+__all__ = ["compute_metrics", "MetricKey", "METRIC_KEYS"]
 
 
 
@@ -101,8 +103,6 @@ METRIC_KEYS = (
     MetricKey("max_controlled_jacobian_condition", "", "largest cond(J_c) of the rows the controller drives"),
 )
 
-POSITION = ("p_x", "p_y", "p_z")
-EULER = ("euler_phi", "euler_theta", "euler_psi")
 
 
 def _rms(values: np.ndarray) -> float:
@@ -113,10 +113,11 @@ def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
                     force_start_s: float | None, recovery_tolerance_mm: float = 0.0) -> dict:
     """The metrics dictionary written to ``metrics.json`` and shown in the summary table."""
     time = result.time
-    position_error = np.linalg.norm(result.block("e_", POSITION), axis=1) * 1e3
-    orientation_error = np.degrees(np.linalg.norm(result.block("e_", EULER), axis=1))
-    actuators = column_names(n_joints)["actuators"]
-    torques = result.block("tau_", actuators)
+    error = result.get("error")
+    position_error = np.linalg.norm(error[:, :3], axis=1) * 1e3
+    orientation_error = np.degrees(np.linalg.norm(error[:, 3:], axis=1))
+    actuators = result.layout.actuators
+    torques = result.get("tau")
     limits = np.asarray(torque_limits, dtype=float)
     beyond = np.abs(torques) > limits
     metrics = {
@@ -131,7 +132,7 @@ def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
         "max_orientation_error_deg": float(orientation_error.max()) if time.size else math.nan,
         "position_error_at_end_mm": float(position_error[-1]) if time.size else math.nan,
         "orientation_error_at_end_deg": float(orientation_error[-1]) if time.size else math.nan,
-        "rms_position_error_per_axis_mm": [_rms(result.columns[f"e_{name}"] * 1e3) for name in POSITION],
+        "rms_position_error_per_axis_mm": [_rms(error[:, axis] * 1e3) for axis in range(3)],
         "rms_torque_nm": _rms(torques),
         "peak_torque_nm": float(np.abs(torques).max()) if time.size else math.nan,
         "peak_torque_per_actuator_nm": {name: float(np.abs(torques[:, i]).max()) if time.size else math.nan
@@ -141,30 +142,29 @@ def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
         "limits_exceeded": [name for i, name in enumerate(actuators) if beyond[:, i].any()],
         "time_beyond_limit_fraction": {name: float(beyond[:, i].mean()) if time.size else 0.0
                                        for i, name in enumerate(actuators)},
-        "max_jacobian_condition": float(result.columns["jacobian_condition"].max()) if time.size else math.nan,
+        "max_jacobian_condition": float(result.get("jacobian_condition").max()) if time.size else math.nan,
         "wall_time_s": result.wall_time_s,
         "real_time_factor": result.real_time_factor,
         "compile_time_s": result.compile_time_s,
     }
     metrics.update(_force_step_metrics(time, position_error, force_start_s, recovery_tolerance_mm))
-    metrics.update(nfs_smoothness_metrics(result.columns))
+    metrics.update(nfs_smoothness_metrics(result))
     return metrics
 
 
-def nfs_smoothness_metrics(columns) -> dict:
+def nfs_smoothness_metrics(result: Result) -> dict:
     """``min_effective_rules``: the smallest 1/Σφ² (normalised firing strengths of the last NFS evaluation)
     over the logged samples and the outputs; ``max_g_hat_step``: the largest |Δĝ_k| between two consecutive
     NFS updates seen at the logged samples (N on position rows, N·m on Euler rows; every update is seen when
     the log period equals the NFS update period), and its time ``max_g_hat_step_time_s``. Empty without an
-    NFS (no ``ctrl_nfs_effective_rules_*`` columns)."""
-    rules = [columns[name] for name in columns if name.startswith("ctrl_nfs_effective_rules_")]
-    steps = [columns[name] for name in columns if name.startswith("ctrl_g_hat_step_")]
-    if not rules or not rules[0].size:
+    NFS (no such signals logged)."""
+    layout = result.layout
+    if not layout.signal_names(RULES_SIGNAL) or not result.time.size:
         return {}
-    steps = np.column_stack(steps)
+    rules, steps = result.signal(RULES_SIGNAL), result.signal(UPDATE_STEP_SIGNAL)
     at = np.unravel_index(int(np.argmax(steps)), steps.shape)
-    return {"min_effective_rules": float(np.min(np.column_stack(rules))), "max_g_hat_step": float(steps[at]),
-            "max_g_hat_step_time_s": float(columns["t"][at[0]])}
+    return {"min_effective_rules": float(np.min(rules)), "max_g_hat_step": float(steps[at]),
+            "max_g_hat_step_time_s": float(result.time[at[0]])}
 
 
 def _force_step_metrics(time: np.ndarray, position_error: np.ndarray, start: float | None,

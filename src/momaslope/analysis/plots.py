@@ -13,15 +13,16 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..sim.simulator import Result, column_names
+from ..sim.result import Result
+
+from ..model.contact import CONTACT_NAMES
+from ..sim.log_layout import CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
 
 __all__ = ["FIGURES", "CONTACT_FIGURE", "plot_all", "plot_locus", "plot_contact"]
 
 FIGURES = ("fig4a_locus.png", "fig4b_disturbance.png", "fig4c_position_error.png", "fig4d_euler_error.png",
            "fig4e_velocity_error.png", "fig4f_euler_rate_error.png", "torques.png")
 CONTACT_FIGURE = "contact.png"
-_POSITION = ("p_x", "p_y", "p_z")
-_EULER = ("euler_phi", "euler_theta", "euler_psi")
 _POSITION_LABELS = ("$x$", "$y$", "$z$")
 _EULER_LABELS = (r"$\phi$", r"$\theta$", r"$\psi$")
 
@@ -56,8 +57,8 @@ def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limit
 
 def plot_locus(path: Path, result: Result, *, title: str = "Fig. 4(a): desired and controlled locus") -> Path:
     """3-D locus of the end-effector in frame B: desired (dashed) and controlled (solid), start and end."""
-    desired = result.block("", [f"{name}_d" for name in _POSITION])
-    actual = result.block("", _POSITION)
+    desired = result.get("pose_d")[:, :3]
+    actual = result.get("pose")[:, :3]
     figure = Figure(figsize=(6.4, 5.2), layout="constrained")
     axis = figure.add_subplot(projection="3d")
     axis.plot(*desired.T, "--", color="C1", linewidth=1.6, label="desired")
@@ -81,29 +82,29 @@ def plot_all(result: Result, out_dir: Path, *, n_joints: int, torque_limits, tit
     """
     out_dir = Path(out_dir)
     time = result.time
-    names = column_names(n_joints)
-    actuator_labels = [rf"$\tau_{{{name}}}$" for name in names["actuators"]]
+    actuator_labels = [rf"$\tau_{{{name}}}$" for name in result.layout.actuators]
+    error, error_rate = result.get("error"), result.get("error_rate")
     prefix = f"{title}: " if title else ""
     paths = [plot_locus(out_dir / FIGURES[0], result, title=f"{prefix}Fig. 4(a) desired and controlled locus")]
-    paths.append(_time_plot(out_dir / FIGURES[1], time, result.block("tau_dist_", names["actuators"]).T,
+    paths.append(_time_plot(out_dir / FIGURES[1], time, result.get("tau_dist").T,
                             actuator_labels, "disturbance torque (N·m)", f"{prefix}Fig. 4(b) disturbance torques",
                             events))
-    paths.append(_time_plot(out_dir / FIGURES[2], time, 1e3 * result.block("e_", _POSITION).T,
+    paths.append(_time_plot(out_dir / FIGURES[2], time, 1e3 * error[:, :3].T,
                             [f"$e_{label[1]}$" for label in _POSITION_LABELS], "position error (mm)",
                             f"{prefix}Fig. 4(c) position errors", events))
-    paths.append(_time_plot(out_dir / FIGURES[3], time, np.degrees(result.block("e_", _EULER).T),
+    paths.append(_time_plot(out_dir / FIGURES[3], time, np.degrees(error[:, 3:].T),
                             [rf"$e_{{{label[1:-1]}}}$" for label in _EULER_LABELS], "Euler angle error (deg)",
                             f"{prefix}Fig. 4(d) Euler angle errors", events))
-    paths.append(_time_plot(out_dir / FIGURES[4], time, 1e3 * result.block("de_", _POSITION).T,
+    paths.append(_time_plot(out_dir / FIGURES[4], time, 1e3 * error_rate[:, :3].T,
                             [rf"$\dot e_{label[1]}$" for label in _POSITION_LABELS], "velocity error (mm/s)",
                             f"{prefix}Fig. 4(e) linear velocity errors", events))
-    paths.append(_time_plot(out_dir / FIGURES[5], time, np.degrees(result.block("de_", _EULER).T),
+    paths.append(_time_plot(out_dir / FIGURES[5], time, np.degrees(error_rate[:, 3:].T),
                             [rf"$\dot e_{{{label[1:-1]}}}$" for label in _EULER_LABELS],
                             "Euler rate error (deg/s)", f"{prefix}Fig. 4(f) Euler angle rate errors", events))
-    paths.append(_time_plot(out_dir / FIGURES[6], time, result.block("tau_", names["actuators"]).T,
+    paths.append(_time_plot(out_dir / FIGURES[6], time, result.get("tau").T,
                             actuator_labels, "torque (N·m)", f"{prefix}actuator torques (dashed: limits)",
                             events, limits=np.asarray(torque_limits)))
-    if "normal_force_left_n" in result.columns and friction is not None:
+    if result.layout.has("contact") and friction is not None:
         paths.append(plot_contact(out_dir / CONTACT_FIGURE, result, friction=friction, title=prefix, events=events))
     return paths
 
@@ -113,15 +114,15 @@ def plot_contact(path: Path, result: Result, *, friction: float, title: str = ""
     time = result.time
     figure = Figure(figsize=(7.0, 7.2), layout="constrained")
     axes = figure.subplots(3, 1, sharex=True)
-    for name in ("left", "right", "caster"):
-        axes[0].plot(time, result.columns[f"normal_force_{name}_n"], linewidth=1.1, label=name)
+    for name, column in zip(CONTACT_NAMES, CONTACT_NORMAL):
+        axes[0].plot(time, result.columns[column], linewidth=1.1, label=name)
     axes[0].axhline(0.0, color="k", linewidth=0.8)
     axes[0].set_ylabel("normal force (N)")
-    for name in ("left", "right"):
-        axes[1].plot(time, result.columns[f"friction_demand_{name}"], linewidth=1.1, label=f"μ_req {name}")
+    for name, column in zip(CONTACT_NAMES, CONTACT_DEMAND):
+        axes[1].plot(time, result.columns[column], linewidth=1.1, label=f"μ_req {name}")
     axes[1].axhline(friction, color="C3", linestyle="--", linewidth=1.0, label=f"ground μ = {friction:g}")
     axes[1].set_ylabel("friction demand")
-    axes[2].plot(time, 1e3 * result.columns["zmp_margin_m"], linewidth=1.1, color="C2", label="ZMP margin")
+    axes[2].plot(time, 1e3 * result.columns[CONTACT_ZMP_MARGIN], linewidth=1.1, color="C2", label="ZMP margin")
     axes[2].axhline(0.0, color="k", linewidth=0.8)
     axes[2].set_ylabel("ZMP margin (mm)")
     axes[2].set_xlabel("time (s)")

@@ -29,7 +29,7 @@ def cli() -> None:
 
 def exit_if_interrupted(reports, folder) -> None:
     """Exit 128 + the signal number (130 SIGINT, 143 SIGTERM) if a run was interrupted (its log is kept)."""
-    from ..sim.simulator import RunStatus
+    from ..sim.result import RunStatus
     for report in reports:
         if report.result.status == RunStatus.INTERRUPTED:
             failure = report.result.failure

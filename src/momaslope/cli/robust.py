@@ -20,6 +20,7 @@ def validate_command(scenario: str, overrides) -> None:
     from ..sim.scenario import load_scenario
     resolved = load_scenario(scenario, overrides=list(overrides))
     setup = build_run(resolved)  # checks the resources first (refuses, or warns about a long run)
-    estimate = estimate_resources(resolved)
+    estimate = estimate_resources(resolved, setup.engine)
+    reason = f" (not compiled: {setup.engine.reason})" if setup.engine.reason else ""
     _console().print(f"{resolved.name}: valid ({setup.robot.name}, {resolved.controller.name}, "
-                     f"task rows {setup.task_indices.tolist()}); {estimate.describe()}")
+                     f"task rows {setup.task_indices.tolist()}); {estimate.describe()}{reason}")

@@ -3,7 +3,7 @@ the ANFC and its baselines, and the design of the NFS's initial parameters."""
 
 from ..reference import Reference
 from .anfc import ANFC, DEFAULT_INPUTS, INPUT_BLOCKS
-from .base import ControlOutput, Controller
+from .protocol import ControlOutput, Controller
 from .baselines import ComputedTorque, SlidingMode, TaskSpacePID
 from .nfs import NeuralFuzzySystem
 from .null_space import NullSpaceController

@@ -15,13 +15,16 @@ import numpy as np
 
 from ..reference import Reference
 from ._checks import nonnegative
-from .base import ControlOutput
+from .protocol import CompiledSignals, ControlOutput
 from .law import (CHI_BLOCKS, COMPENSATION_NFS, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, TASK_GAMMA, CompiledLaw,
                   chi_size, make_law_workspace)
 from .nfs import NeuralFuzzySystem
 from .task_space import TaskSpaceController
 
-__all__ = ["ANFC", "DEFAULT_INPUTS", "INPUT_BLOCKS", "effective_rules"]
+__all__ = ["ANFC", "DEFAULT_INPUTS", "INPUT_BLOCKS", "effective_rules", "RULES_SIGNAL", "UPDATE_STEP_SIGNAL"]
+
+#: The ANFC's smoothness signals: 1/Σφ² of the last NFS evaluation (m,) and |Δĝ| of the last update (m,).
+RULES_SIGNAL, UPDATE_STEP_SIGNAL = "nfs_effective_rules", "g_hat_step"
 
 #: The paper's NFS input χ = [ζᵀ, ζ̇ᵀ, x_dᵀ, ẋ_dᵀ, ẍ_dᵀ]ᵀ (section 3; 36 inputs for n = 4).
 DEFAULT_INPUTS = ("zeta", "zeta_dot", "x_d", "x_d_dot", "x_d_ddot")
@@ -180,6 +183,10 @@ class ANFC(TaskSpaceController):
                            inv_widths, weights, phi,
                            np.array([self.gamma_w, self.gamma_center, self.gamma_sigma, self.nfs.sigma_floor]))
 
+    def compiled_signals(self) -> CompiledSignals:
+        """τ, ∫γ, ĝ and the NFS's smoothness signals (1/Σφ², |Δĝ|), which only the loop sees."""
+        return super().compiled_signals()._replace(effective_rules=RULES_SIGNAL, update_step=UPDATE_STEP_SIGNAL)
+
     def chi(self, zeta, qdot, reference: Reference) -> np.ndarray:
         """The NFS input χ (N_i,) assembled from the blocks named in ``inputs``."""
         measured = self.measure(zeta, qdot, reference)
@@ -188,8 +195,8 @@ class ANFC(TaskSpaceController):
 
     def _extra_signals(self, measured, work) -> dict:
         phi = self.nfs.kernel_arrays()[4]  # φ of the last NFS evaluation
-        return {"chi": work.chi[:self.n_inputs].copy(), "nfs_effective_rules": effective_rules(phi),
-                "g_hat_step": self._g_step.copy()}
+        return {"chi": work.chi[:self.n_inputs].copy(), RULES_SIGNAL: effective_rules(phi),
+                UPDATE_STEP_SIGNAL: self._g_step.copy()}
 
     def evaluate(self, t: float, zeta: np.ndarray, qdot: np.ndarray, reference: Reference,
                  f_ext: np.ndarray | None = None) -> ControlOutput:

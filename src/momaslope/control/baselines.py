@@ -1,7 +1,7 @@
 """Baseline task-space controllers for comparison with the ANFC: PID, computed torque, sliding mode.
 
 All use the error system of eq. (11) of Liu & Li (γ = ė + Λe, Euler-angle errors wrapped) on the same
-controlled rows and follow :class:`~momaslope.control.base.Controller`. With S̄ᵀB = I every law is a
+controlled rows and follow :class:`~momaslope.control.protocol.Controller`. With S̄ᵀB = I every law is a
 task-space force τ̄ (m,) mapped to the actuators by τ = Jᵀτ̄, optionally minus JᵀF_ext when the external
 force is measured (``measured_force=True``), as in eq. (17).
 """
@@ -16,7 +16,7 @@ from ..model.compiled import CompiledModel
 from ..reference import Reference
 from ..robot.transform import scaled_robot
 from ._checks import diagonal_gain, real_number
-from .base import ControlOutput
+from .protocol import ControlOutput
 from .error_system import TaskErrors
 from .law import COMPENSATION_GIVEN, COMPENSATION_MODEL, TASK_GAMMA, error_system, model_compensation
 from .task_space import TaskSpaceController

@@ -50,7 +50,7 @@ import pinocchio as pin
 
 from ..model import contact
 from ._checks import nonnegative
-from .base import ControlOutput
+from .protocol import ControlOutput
 
 __all__ = ["NullSpaceObjective", "NullSpaceController", "PROJECTORS", "MARGINS", "null_space_projector",
            "static_contact", "static_zmp_margin_gradient", "contact_gradient", "null_space_torque0"]
@@ -246,17 +246,43 @@ class NullSpaceController:
     def __repr__(self) -> str:
         return f"NullSpaceController({self.inner!r}, {self.objective!r})"
 
-    def __getattr__(self, name):  # gains, measured_force, n_task, ... of the wrapped controller
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
+    @property
+    def n_q(self) -> int:
+        """n + 2 actuators."""
+        return self.inner.n_q
+
+    @property
+    def n_task(self) -> int:
+        """The six controlled task coordinates."""
+        return self.inner.n_task
 
     #: Why :meth:`compiled_law` is None (reported with the engine of a run).
     python_only_reason = "the null-space self-motion (controller.null_space) runs in Python only"
 
     def compiled_law(self):
-        """None: the self-motion term runs in Python (the compiled loop cannot run it)."""
+        """None: the self-motion term runs in Python (the compiled loops cannot run it)."""
         return None
+
+    # The rest of the CompiledController protocol, for completeness: with no compiled law no loop calls these;
+    # they answer for the wrapped controller.
+    @property
+    def update_every(self) -> int:
+        return self.inner.update_every
+
+    def compiled_state(self):
+        return self.inner.compiled_state()
+
+    def compiled_signals(self):
+        return self.inner.compiled_signals()
+
+    def compensation_model(self):
+        return self.inner.compensation_model()
+
+    def signals_at(self, zeta, qdot, reference, *, integral=None, compensation=None, f_ext=None):
+        return self.inner.signals_at(zeta, qdot, reference, integral=integral, compensation=compensation, f_ext=f_ext)
+
+    def resume_sampled(self, *, integral, calls, held_g_hat) -> None:
+        self.inner.resume_sampled(integral=integral, calls=calls, held_g_hat=held_g_hat)
 
     def reset(self) -> None:
         self.inner.reset()

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..reference import Reference
 from ._checks import control_period, diagonal_gain, require_kinematics, task_rows
-from .base import ControlOutput
+from .protocol import CompiledSignals, ControlOutput
 from .error_system import TaskErrors, stack_reference
 from .law import (CHI_BLOCK_CODES, COMPENSATION_NONE, N_PARTS, NFS_HOLD, PART_COMPENSATION, PART_FORCE,
                   PART_INTEGRAL, PART_PROPORTIONAL, PART_SWITCHING, CompiledLaw, LawGains, LawWorkspace,
@@ -56,6 +56,10 @@ class TaskSpaceController:
     #: Name of the switching-term signal (``tau_sgn`` of eq. 17; ``tau_s`` for the sliding mode).
     switching_name = "tau_sgn"
     _use_integral = True
+    #: Control periods between NFS updates (the ANFC sets its own); 1 for the laws without one.
+    update_every = 1
+    #: Why :meth:`compiled_law` is None (None: it is not).
+    python_only_reason: str | None = None
 
     def __init__(self, model, *, k_p, k_i, lam, k_eps, boundary_layer, measured_force, task_indices,
                  extra_kinematics=()):
@@ -137,6 +141,15 @@ class TaskSpaceController:
 
     def _law(self) -> CompiledLaw:
         return self.compiled_law()
+
+    def compiled_signals(self) -> CompiledSignals:
+        """The signals a compiled loop records: τ, ∫γ (if the law integrates γ) and the compensation (if any)."""
+        return CompiledSignals(torque="tau", integral="int_gamma" if self._use_integral else None,
+                               compensation=self.compensation_name)
+
+    def compensation_model(self):
+        """None: the compensation needs no model (computed torque overrides this)."""
+        return None
 
     def _workspace(self) -> LawWorkspace:
         return self._work

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..sim.scenario import Scenario, scenario_to_toml
-from ..sim.simulator import RunStatus
+from ..sim.result import RunStatus
 from .folders import METRICS
 
 __all__ = ["RunTask", "RunOutcome", "ClusterError", "run_batch", "execute_run", "open_client", "scenario_hash",
@@ -152,7 +152,7 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
         ``on_result(outcome)`` is called in this process as each run finishes (in finishing order); resumed
         runs are reported first.
     keep_results
-        Send each run's :class:`~momaslope.sim.simulator.Result` back in ``outcome.result`` (for a few runs
+        Send each run's :class:`~momaslope.sim.result.Result` back in ``outcome.result`` (for a few runs
         only: it holds the whole time series).
     progress_for
         Without a client only: ``progress_for(index)`` returns the progress callback of that run (or ``None``).

@@ -30,8 +30,11 @@ import numpy as np
 
 from ..model import SlopeModel
 from ..sim.scenario import Scenario
-from ..sim.simulator import Result
+from ..sim.result import Result
 from ..sim.contact_log import contact_columns
+from ..sim.log_layout import (CONTACT_DEMAND, CONTACT_NORMAL, MUJOCO_CONTACTS, MUJOCO_END_EFFECTOR, MUJOCO_LIFTOFF,
+                              MUJOCO_NORMAL, MUJOCO_SLIP_DISTANCE, MUJOCO_SLIP_LAT, MUJOCO_SLIP_LONG, MUJOCO_TILT,
+                              MUJOCO_VIOLATION, MUJOCO_WHEELS)
 from .folders import write_metrics
 from .report import RunReport, run_to_folder
 
@@ -40,8 +43,7 @@ __all__ = ["CrosscheckReport", "crosscheck", "crosscheck_summary", "table_rows",
 
 CROSSCHECK_JSON, CROSSCHECK_CSV, CROSSCHECK_PNG = "crosscheck.json", "crosscheck.csv", "crosscheck.png"
 CROSSCHECK_FILES = (CROSSCHECK_JSON, CROSSCHECK_CSV, CROSSCHECK_PNG)
-_POSITION = ("p_x", "p_y", "p_z")
-_CONTACTS = ("L", "R", "C")
+_CONTACTS = MUJOCO_CONTACTS
 
 
 @dataclass
@@ -65,28 +67,26 @@ def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: R
     ``normal_stride``: evaluate the model's normal forces at every ``normal_stride``-th log sample.
     """
     n = min(model_result.time.size, mujoco_result.time.size)
-    model_path = model_result.block("", _POSITION)[:n]
-    mujoco_path = mujoco_result.block("", _POSITION)[:n]
-    true_path = mujoco_result.block("mj_", _POSITION)[:n]
+    model_path = model_result.get("pose")[:n, :3]
+    mujoco_path = mujoco_result.get("pose")[:n, :3]
+    true_path = np.column_stack([mujoco_result.columns[name] for name in MUJOCO_END_EFFECTOR])[:n]
     difference = np.linalg.norm(model_path - mujoco_path, axis=1) * 1e3
     true_difference = np.linalg.norm(model_path - true_path, axis=1) * 1e3
     columns = mujoco_result.columns
-    slip = np.hypot(np.column_stack([columns["slip_long_L"], columns["slip_long_R"]]),
-                    np.column_stack([columns["slip_lat_L"], columns["slip_lat_R"]]))
+    slip = np.hypot(np.column_stack([columns[name] for name in MUJOCO_SLIP_LONG]),
+                    np.column_stack([columns[name] for name in MUJOCO_SLIP_LAT]))
     samples = range(0, model_result.time.size, max(1, normal_stride))
-    model_columns = model_result.columns if "normal_force_left_n" in model_result.columns else \
+    model_columns = model_result.columns if model_result.layout.has("contact") else \
         contact_columns(model_result, plant)  # the model's contact forces (momaslope.model.contact)
-    model_normal = np.column_stack([model_columns[f"normal_force_{name}_n"]
-                                    for name in ("left", "right", "caster")])[list(samples)].reshape(-1, 3)
-    demand = np.column_stack([model_columns["friction_demand_left"],
-                              model_columns["friction_demand_right"]])[list(samples)].reshape(-1, 2)
-    mujoco_normal = np.column_stack([columns[f"normal_{name}"] for name in _CONTACTS])
+    model_normal = np.column_stack([model_columns[name] for name in CONTACT_NORMAL])[list(samples)].reshape(-1, 3)
+    demand = np.column_stack([model_columns[name] for name in CONTACT_DEMAND])[list(samples)].reshape(-1, 2)
+    mujoco_normal = np.column_stack([columns[name] for name in MUJOCO_NORMAL])
 
     def per_contact(values, function):
         return {name: float(function(values[:, i])) if values.size else math.nan for i, name in enumerate(_CONTACTS)}
 
     time = mujoco_result.time
-    violations = columns["contact_violation"]
+    violations = columns[MUJOCO_VIOLATION]
     return {
         "compared_s": float(mujoco_result.time[n - 1]) if n else 0.0,
         "status": {"model": model_result.status, "mujoco": mujoco_result.status},
@@ -99,7 +99,7 @@ def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: R
         "max_slip_speed_mm_s": float(slip.max()) if slip.size else math.nan,
         "max_slip_speed_per_wheel_mm_s": {"L": float(slip[:, 0].max()), "R": float(slip[:, 1].max())}
         if slip.size else {"L": math.nan, "R": math.nan},
-        "slip_distance_mm": {"L": float(columns["slip_distance_L"][-1]), "R": float(columns["slip_distance_R"][-1])}
+        "slip_distance_mm": {wheel: float(columns[name][-1]) for wheel, name in zip(MUJOCO_WHEELS, MUJOCO_SLIP_DISTANCE)}
         if time.size else {"L": math.nan, "R": math.nan},
         "normal_force_n": {"mujoco_mean": per_contact(mujoco_normal, np.mean),
                            "mujoco_min": per_contact(mujoco_normal, np.min),
@@ -111,8 +111,8 @@ def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: R
         "contact_violation_fraction": float(violations.mean()) if time.size else math.nan,
         "first_contact_violation_s": mujoco_result.metadata.get("first_contact_violation_s"),
         "first_contact_violation": mujoco_result.metadata.get("first_contact_violation"),
-        "max_abs_liftoff_mm": float(np.abs(columns["liftoff_mm"]).max()) if time.size else math.nan,
-        "max_tilt_deg": float(columns["tilt_deg"].max()) if time.size else math.nan,
+        "max_abs_liftoff_mm": float(np.abs(columns[MUJOCO_LIFTOFF]).max()) if time.size else math.nan,
+        "max_tilt_deg": float(columns[MUJOCO_TILT].max()) if time.size else math.nan,
         "_series": {"time": time[:n], "difference_mm": difference, "slip_mm_s": slip,
                     "mujoco_normal": mujoco_normal,
                     "model_normal_time": model_result.time[list(samples)], "model_normal": model_normal},
@@ -157,12 +157,12 @@ def _figure(path: Path, model_result: Result, mujoco_result: Result, series: dic
     figure = Figure(figsize=(11, 7), layout="constrained")
     axes = figure.subplots(2, 2)
     for result, label, style in ((model_result, "model", "-"), (mujoco_result, "MuJoCo", "--")):
-        axes[0, 0].plot(result.columns["p_x"], result.columns["p_y"], style, label=label)
-    axes[0, 0].plot(model_result.columns["p_x_d"], model_result.columns["p_y_d"], ":", color="0.5", label="desired")
+        axes[0, 0].plot(*result.get("pose")[:, :2].T, style, label=label)
+    axes[0, 0].plot(*model_result.get("pose_d")[:, :2].T, ":", color="0.5", label="desired")
     axes[0, 0].set(xlabel="$p_x$ (m)", ylabel="$p_y$ (m)", title="end-effector path in B (top view)")
     axes[0, 0].legend(fontsize=8)
     for result, label in ((model_result, "model"), (mujoco_result, "MuJoCo")):
-        error = np.linalg.norm(result.block("e_", _POSITION), axis=1) * 1e3
+        error = np.linalg.norm(result.get("error")[:, :3], axis=1) * 1e3
         axes[0, 1].plot(result.time, error, label=label)
     axes[0, 1].plot(series["time"], series["difference_mm"], label="|path difference|")
     axes[0, 1].set(xlabel="time (s)", ylabel="mm", title="position error on each plant")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..sim.simulator import Result
+from ..sim.result import Result
 
 __all__ = ["OutputFolder", "FolderLock", "FolderBusy", "write_timeseries", "write_metrics", "write_text_atomic",
            "TIMESERIES", "METRICS", "SCENARIO", "LOCK", "ANIMATION"]

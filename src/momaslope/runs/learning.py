@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..sim.build import RunSetup, build_run
 from ..sim.run import run_scenario
 from ..sim.scenario import Scenario
-from ..sim.simulator import Result, RunStatus, column_names
+from ..sim.result import Result, RunStatus
 from ..analysis.metrics import compute_metrics
 
 __all__ = ["exact_g", "g_error", "TrialRecord", "learning_trials", "LEARNING_COLUMNS", "LEARNING_CSV", "LEARNING_PNG"]
@@ -32,14 +32,8 @@ LEARNING_COLUMNS = ("trial", "rms_position_error_mm", "max_position_error_mm", "
 def exact_g(setup: RunSetup, result: Result, *, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """(times (N,), g (N, m)): g = M̄ẍ_γ + V̄ẋ_γ + Ḡ of eq. (12) of the plant at every ``every``-th logged
     sample of ``result`` (a run of ``setup``), with e, ė from the log and ẍ_d from the run's reference."""
-    columns = result.columns
-    names = column_names(setup.plant.n_joints)
-    zeta = np.column_stack([columns[name] for name in names["zeta"]])
-    qdot = np.column_stack([columns[name] for name in names["qdot"]])
-    pose_names = names["pose"]
-    error = np.column_stack([columns[f"e_{name}"] for name in pose_names])
-    error_rate = np.column_stack([columns[f"de_{name}"] for name in pose_names])
-    velocity_d = np.column_stack([columns[f"v_{name}_d"] for name in pose_names])
+    zeta, qdot, error, error_rate, velocity_d = (result.get(block) for block in (
+        "zeta", "qdot", "error", "error_rate", "velocity_d"))
     rows = setup.task_indices
     lam = np.broadcast_to(np.asarray(setup.controller.lam, dtype=float), rows.shape)
     picks = np.arange(0, result.time.size, max(1, int(every)))
@@ -56,10 +50,10 @@ def exact_g(setup: RunSetup, result: Result, *, every: int = 1) -> tuple[np.ndar
 
 def g_error(setup: RunSetup, result: Result, *, every: int = 1) -> tuple[float, np.ndarray, np.ndarray]:
     """(RMS over the samples of ‖ĝ − g‖ (N, mixed with N·m on the Euler rows), times (N,), ĝ − g (N, m)) at
-    every ``every``-th logged sample; ĝ is the logged ``ctrl_g_hat_*`` (the ĝ the law applied)."""
+    every ``every``-th logged sample; ĝ is the logged compensation signal (the ĝ the law applied)."""
     times, g = exact_g(setup, result, every=every)
     picks = np.arange(0, result.time.size, max(1, int(every)))
-    g_hat = np.column_stack([result.columns[f"ctrl_g_hat_{k}"] for k in range(g.shape[1])])[picks]
+    g_hat = result.signal(setup.controller.compensation_name)[picks]
     difference = g_hat - g
     return float(np.sqrt(np.mean(np.sum(np.square(difference), axis=1)))), times, difference
 

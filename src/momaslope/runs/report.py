@@ -14,7 +14,7 @@ import numpy as np
 from ..sim.build import build_run
 from ..sim.run import run_scenario
 from ..sim.scenario import Scenario, scenario_to_toml
-from ..sim.simulator import Result, RunStatus
+from ..sim.result import Result, RunStatus
 from ..analysis.contact import contact_metrics
 from ..analysis.metrics import compute_metrics
 from .folders import METRICS, SCENARIO, TIMESERIES, FolderBusy, OutputFolder, write_metrics, write_timeseries
@@ -93,11 +93,8 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
 def controlled_condition(setup, result: Result) -> float | None:
     """max cond(J_c) over the logged samples: the rows of J the controller drives (``setup.task_indices``),
     the matrix its law inverts (for n = 4 the whole square J)."""
-    from ..sim.simulator import column_names
     from ..sim.task_rows import controlled_conditions
     if result.time.size == 0:
         return None
-    names = column_names(setup.plant.n_joints)["zeta"]
-    zetas = np.column_stack([result.columns[name] for name in names])
-    values = controlled_conditions(setup.plant, zetas, setup.task_indices)
+    values = controlled_conditions(setup.plant, result.get("zeta"), setup.task_indices)
     return float(values.max())

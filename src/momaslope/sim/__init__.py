@@ -5,7 +5,8 @@ from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .reference import SampledReference
 from .run import run_scenario
 from .scenario import Scenario, builtin_scenarios, load_scenario, scenario_to_toml
-from .simulator import Result, RunStatus, SimulationMode, SimulationSettings, simulate
+from .python_loop import simulate
+from .result import Result, RunStatus, SimulationMode, SimulationSettings
 from .trajectory import TaskTrajectory, TrajectoryParameters, paper_trajectory_parameters
 
 __all__ = ["BandLimitedWhiteNoise", "Disturbances", "Result", "RunSetup", "RunStatus", "SampledReference",

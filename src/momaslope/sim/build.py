@@ -15,7 +15,7 @@ import numpy as np
 
 from ..control import design
 from ..control.anfc import ANFC
-from ..control.base import Controller
+from ..control.protocol import Controller
 from ..control.baselines import ComputedTorque, SlidingMode, TaskSpacePID
 from ..control.nfs import NeuralFuzzySystem
 from ..control.null_space import NullSpaceController, NullSpaceObjective
@@ -24,10 +24,11 @@ from ..model import SlopeModel
 from ..robot import RobotDescription, load_robot, scaled_robot, with_payload
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .reference import SampledReference
+from .engine import EngineChoice, choose_engine
 from .resources import check_resources
 from .task_rows import pick_rows, resolve_task_rows, sampling_limit_s
 from .scenario import Scenario
-from .simulator import IntegrationMethod, SimulationMode, SimulationSettings
+from .result import IntegrationMethod, SimulationMode, SimulationSettings
 from .trajectory import TaskTrajectory
 
 __all__ = ["RunSetup", "build_run", "build_neural_fuzzy_system", "SamplingWarning"]
@@ -52,6 +53,7 @@ class RunSetup:
     zeta0: np.ndarray
     qdot0: np.ndarray
     task_indices: np.ndarray
+    engine: EngineChoice
 
 
 def _gain(value, size: int, name: str) -> np.ndarray:
@@ -171,16 +173,19 @@ def _with_null_space(scenario: Scenario, controller: Controller, model: SlopeMod
                                reference_joints=lambda t: trajectory.joint_state(min(t, trajectory_end))[:2])
 
 
-def build_run(scenario: Scenario) -> RunSetup:
-    """Build the plant, reference, controller, disturbances and settings of ``scenario``.
+def build_run(scenario: Scenario, *, controller: Controller | None = None) -> RunSetup:
+    """Build the plant, reference, controller, disturbances and settings of ``scenario``, and choose its engine.
+
+    ``controller``: use this object (any :class:`~momaslope.control.protocol.Controller`) instead of building
+    the scenario's.
 
     Raises
     ------
     ScenarioError
         If the pieces do not fit together (robot vs trajectory joints, task_indices, gain sizes), or the run
-        would not fit in memory (:func:`~momaslope.sim.resources.check_resources`, checked first).
+        would not fit in memory (:func:`~momaslope.sim.resources.check_resources`, checked before anything
+        the size of the run is allocated).
     """
-    check_resources(scenario)
     try:
         robot = load_robot(scenario.robot)
     except ValueError as exc:
@@ -207,6 +212,14 @@ def build_run(scenario: Scenario) -> RunSetup:
             warnings.warn(f"integration.control_period_s = {scenario.integration.control_period_s:g} s is above the "
                           f"sampling limit 2/λ_max(M̄⁻¹K_P) = {limit:.3g} s of controller.kp on this robot along the "
                           f"reference: the sampled loop is likely to diverge", SamplingWarning, stacklevel=2)
+    if controller is None:
+        controller = _controller(scenario, controller_model, trajectory, rows)
+        controller = _with_null_space(scenario, controller, controller_model, trajectory)
+    elif not isinstance(controller, Controller):
+        raise ScenarioError(f"controller {controller!r} does not follow the Controller protocol (name, reset, "
+                            f"get_state, set_state, evaluate, compute: momaslope.control.protocol)")
+    engine = choose_engine(scenario.integration, controller)
+    check_resources(scenario, engine)
     rng = np.random.default_rng(scenario.seed)
     noise_options = scenario.disturbances.noise
     noise = None
@@ -226,8 +239,6 @@ def build_run(scenario: Scenario) -> RunSetup:
         force = StepForce(list(force_options.force_n) + [0.0, 0.0, 0.0], t_on_s=force_options.start_s,
                           t_off_s=force_options.stop_s)
     disturbances = Disturbances(n_q, torque_noise=noise, external_force=force)
-    controller = _controller(scenario, controller_model, trajectory, rows)
-    controller = _with_null_space(scenario, controller, controller_model, trajectory)
     integration, limits = scenario.integration, scenario.limits
     settings = SimulationSettings(
         duration_s=scenario.duration_s, control_period_s=integration.control_period_s,
@@ -251,6 +262,6 @@ def build_run(scenario: Scenario) -> RunSetup:
     return RunSetup(scenario=scenario, robot=robot, plant=plant, trajectory=trajectory, reference=reference,
                     controller=controller,
                     disturbances=disturbances, settings=settings, zeta0=zeta0, qdot0=np.zeros(n_q),
-                    task_indices=rows)
+                    task_indices=rows, engine=engine)
 
 

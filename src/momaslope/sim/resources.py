@@ -1,13 +1,16 @@
-"""What a run will cost, computed from the resolved scenario before anything is built or run.
+"""What a run will cost, computed from the resolved scenario and its engine before anything the size of the run
+is allocated.
 
 :func:`estimate_resources` counts the control steps, the rows and bytes of the log, the noise table and the
-sampled reference, and estimates the wall time from recorded per-step costs; :func:`check_resources` refuses a
-run that cannot fit in memory (or whose step count is beyond any machine) with one line giving the numbers and
-the keys that change them, and warns (:class:`LongRunWarning`) about a very long one. ``build_run`` calls it
-first, so a bad combination never reaches NumPy's allocator.
+sampled reference, and estimates the wall time from the recorded per-step costs of the engine that will run
+it (:func:`~momaslope.sim.engine.step_costs`, written by ``benchmarks/bench_step_costs.py``);
+:func:`check_resources` refuses a run that cannot fit in memory (or whose step count is beyond any machine)
+with one line giving the numbers and the keys that change them, and warns (:class:`LongRunWarning`) about a
+very long one. ``build_run`` calls it once the engine is chosen and before the noise table, the sampled
+reference or the log exist, so a bad combination never reaches NumPy's allocator.
 
-The costs are the recorded ones of the README's "Speed" section (``benchmarks/results/run.txt``); they are an
-order-of-magnitude guide, not a promise.
+The costs were measured on one machine (named in the costs file); they are an order-of-magnitude guide, not a
+promise.
 """
 
 from __future__ import annotations
@@ -17,25 +20,16 @@ import warnings
 from dataclasses import dataclass
 
 from ..errors import ScenarioError
+from .engine import EngineChoice, step_costs
+from .log_layout import LogLayout
 from .scenario import Scenario
 
 __all__ = ["ResourceEstimate", "LongRunWarning", "estimate_resources", "check_resources", "available_memory_bytes",
-           "COMPILED_STEP_S", "COMPILED_SUBSTEP_S", "PYTHON_STEP_S", "PYTHON_SUBSTEP_S", "REFERENCE_SAMPLE_S",
            "LOG_VALUE_BYTES", "LONG_RUN_S", "MAX_CONTROL_STEPS"]
 
-#: Recorded wall time of one control step of the compiled loop (ANFC, paper scenario), s.
-COMPILED_STEP_S = 8e-6
-#: ... and of each further RK4 substep in it, s.
-COMPILED_SUBSTEP_S = 5e-6
-#: Recorded wall time of one control step of the Python loop (controller call from Python), s.
-PYTHON_STEP_S = 1e-4
-#: ... and of each RK4 substep in it (four plant derivatives from Python), s.
-PYTHON_SUBSTEP_S = 2e-4
-#: Recorded wall time of one exact reference sample when the sampled reference is built, s.
-REFERENCE_SAMPLE_S = 7.5e-4
-#: Peak bytes per logged value while the log is built and written (Python floats in lists, then arrays, then
-#: the CSV's stacked copy).
-LOG_VALUE_BYTES = 64
+#: Peak bytes per logged value while the log is kept and written: the float64 log, the CSV's stacked copy and
+#: the text of a row.
+LOG_VALUE_BYTES = 24
 #: A run estimated to take longer than this (s) gets a :class:`LongRunWarning`.
 LONG_RUN_S = 600.0
 #: No run may have more control steps than this (the loops count steps in 64-bit integers; at the recorded
@@ -90,19 +84,12 @@ def _duration(seconds: float) -> str:
     return f"{seconds:.3g} s"
 
 
-def _engine(scenario: Scenario) -> str:
-    """The loop ``run_scenario`` will pick (the same rule as :func:`~momaslope.sim.compiled_loop.supports`)."""
-    integration = scenario.integration
-    compiled = (integration.engine != "python" and integration.mode == "sampled"
-                and scenario.controller.name != "computed-torque" and integration.reference_step_s > 0)
-    return "compiled" if compiled else "python"
+def estimate_resources(scenario: Scenario, engine: EngineChoice) -> ResourceEstimate:
+    """Count and cost the run of ``scenario`` on ``engine`` (:func:`~momaslope.sim.engine.choose_engine`).
 
-
-def estimate_resources(scenario: Scenario) -> ResourceEstimate:
-    """Count and cost the run of ``scenario`` without building it.
-
-    Control steps N = T/T_c; log rows N/⌈T_log/T_c⌉ + 2 of 5n + 61 plant columns and the controller's
-    signals (about 18·m for the ANFC, 12·m for the others, m controlled rows), :data:`LOG_VALUE_BYTES` each;
+    Control steps N = T/T_c; log rows N/⌈T_log/T_c⌉ + 2 of the plant's columns
+    (:class:`~momaslope.sim.log_layout.LogLayout`) and the controller's signals (about 18·m for the ANFC, 12·m
+    for the others, m controlled rows), :data:`LOG_VALUE_BYTES` each;
     noise table ⌊T/T_s⌋ + 2 samples of n + 2 channels (drawn, then scaled: 16 B per value); sampled reference
     ⌈T/h⌉ segments of 6 × 6 coefficients plus the exact samples they are built from. Quantities are floats,
     so an absurd scenario gives a large number instead of an overflow.
@@ -115,22 +102,21 @@ def estimate_resources(scenario: Scenario) -> ResourceEstimate:
     steps = duration / integration.control_period_s
     log_every = max(1.0, round(min(integration.log_period_s / integration.control_period_s, 1e300)))
     log_rows = steps / log_every + 2
-    columns = 5 * n_joints + 61 + (18 if scenario.controller.name == "anfc" else 12) * rows
+    plant = integration.plant
+    columns = LogLayout(n_joints, mujoco=plant == "mujoco", contact=plant == "model").width \
+        + (18 if scenario.controller.name == "anfc" else 12) * rows
     noise = scenario.disturbances.noise
     noise_samples = duration / noise.sample_time_s + 2 if noise.enabled else 0.0
     segments = duration / integration.reference_step_s if integration.reference_step_s > 0 else 0.0
-    engine = _engine(scenario)
-    substeps = integration.substeps
-    if engine == "compiled":
-        per_step = COMPILED_STEP_S + (substeps - 1) * COMPILED_SUBSTEP_S
-    else:
-        per_step = PYTHON_STEP_S + substeps * PYTHON_SUBSTEP_S
-    wall = steps * per_step + (segments + 1) * REFERENCE_SAMPLE_S
+    costs = step_costs()
+    cost = costs[plant][engine.name]
+    per_step = cost["step_s"] + (integration.substeps - 1) * cost["substep_s"]
+    wall = steps * per_step + (segments + 1) * costs["reference_sample_s"]
     return ResourceEstimate(control_steps=steps, log_rows=log_rows, log_columns=columns,
                             log_bytes=log_rows * columns * LOG_VALUE_BYTES,
                             noise_samples=noise_samples, noise_bytes=noise_samples * n_q * 16.0,
                             reference_segments=segments, reference_bytes=(segments + 1) * 100 * 8.0,
-                            engine=engine, wall_time_s=wall)
+                            engine=engine.name, wall_time_s=wall)
 
 
 def available_memory_bytes() -> float | None:
@@ -148,11 +134,13 @@ def available_memory_bytes() -> float | None:
         return None
 
 
-def check_resources(scenario: Scenario, *, available_bytes: float | None = None) -> ResourceEstimate:
+def check_resources(scenario: Scenario, engine: EngineChoice, *,
+                    available_bytes: float | None = None) -> ResourceEstimate:
     """Refuse a run that cannot fit, warn about a very long one; return the :class:`ResourceEstimate`.
 
     Parameters
     ----------
+    engine : the engine that will run it (:func:`~momaslope.sim.engine.choose_engine`).
     available_bytes : the memory the run may use; default :data:`MEMORY_SHARE` of :func:`available_memory_bytes`.
 
     Raises
@@ -161,7 +149,7 @@ def check_resources(scenario: Scenario, *, available_bytes: float | None = None)
         One line with the numbers and the keys that change them, if the planned memory exceeds what is
         available or the run has more than :data:`MAX_CONTROL_STEPS` control steps.
     """
-    estimate = estimate_resources(scenario)
+    estimate = estimate_resources(scenario, engine)
     if not estimate.control_steps <= MAX_CONTROL_STEPS:
         raise ScenarioError(f"run too long: duration_s / integration.control_period_s = "
                             f"{estimate.control_steps:.3g} control steps, at most {MAX_CONTROL_STEPS:.0e} "

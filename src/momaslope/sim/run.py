@@ -3,39 +3,70 @@
 from __future__ import annotations
 
 from .build import RunSetup, build_run
-from .compiled_loop import choose_engine, simulate_compiled
-from .contact_log import with_contact
+from .compiled_loop import CompiledLoopStepper
+from .law_stepper import CompiledLawStepper
+from .loop import LoopPlan, run_loop
+from .plants import PLANTS, ModelPlant, MujocoPlant
+from .python_loop import PythonStepper
+from .result import Result
 from .scenario import Scenario
-from .simulator import Result, RunStatus, simulate
 
-__all__ = ["run_scenario", "build_run", "RunSetup", "warm_up"]
+__all__ = ["run_scenario", "simulate_setup", "make_plant", "build_run", "RunSetup", "warm_up"]
 
 
-def run_scenario(scenario: Scenario, *, progress=None, setup: RunSetup | None = None) -> Result:
+def run_scenario(scenario: Scenario, *, controller=None, progress=None, setup: RunSetup | None = None) -> Result:
     """Build and simulate ``scenario``; the Result's metadata names the robot, controller, seed and engine,
     and its columns include the contact forces and margins at every logged sample
-    (:mod:`~momaslope.sim.contact_log`; on the MuJoCo plant, MuJoCo's own).
+    (:mod:`~momaslope.sim.contact_log`; on the MuJoCo plant, MuJoCo's own readings).
 
-    ``integration.engine`` picks the loop: ``auto`` the compiled one where it can run the scenario
-    (:func:`~momaslope.sim.compiled_loop.supports`), ``python`` the reference loop, ``compiled`` the compiled
-    one or a :class:`~momaslope.errors.ScenarioError`.
+    Parameters
+    ----------
+    scenario : the resolved scenario.
+    controller : run this controller instead of the scenario's own: any object following the
+        :class:`~momaslope.control.protocol.Controller` protocol (bring your own controller).
+    progress : called with the simulated time (s) as the run advances.
+    setup : the built run (:func:`~momaslope.sim.build.build_run`), if already built.
+
+    ``integration.engine`` picks the loop (:func:`~momaslope.sim.engine.choose_engine`): ``auto`` the compiled
+    one where it can run the scenario, ``python`` the Python loop, ``compiled`` the compiled one or a
+    :class:`~momaslope.errors.ScenarioError`.
     """
-    setup = setup or build_run(scenario)
-    if scenario.integration.plant == "mujoco":  # MuJoCo with real contact (momaslope.sim.mujoco_plant)
-        from .mujoco_plant import run_setup_on_mujoco
-        return run_setup_on_mujoco(scenario, setup, progress=progress)
-    compiled, reason = choose_engine(scenario.integration.engine, setup.controller, setup.reference,
-                                     setup.disturbances, setup.settings)
-    runner = simulate_compiled if compiled else simulate
-    result = runner(setup.plant, setup.controller, setup.reference, setup.disturbances,
-                    setup.settings, zeta0=setup.zeta0, qdot0=setup.qdot0,
-                    controller_measures_force=scenario.controller.measured_force, progress=progress)
-    result.metadata["engine"] = "compiled" if compiled else "python"
-    result.metadata["engine_reason"] = reason
-    result.metadata.update(scenario=scenario.name, robot=setup.robot.name, controller=scenario.controller.name,
-                           seed=scenario.seed, slope_deg=scenario.slope_deg)
-    # the contact forces and margins at every logged sample; [ground] on_violation = "stop" cuts the result
-    return with_contact(result, setup.plant, scenario.ground)
+    setup = setup or build_run(scenario, controller=controller)
+    return simulate_setup(setup, progress=progress)
+
+
+def make_plant(setup: RunSetup):
+    """The plant of a built run (``integration.plant``; :data:`~momaslope.sim.plants.PLANTS`), at its start."""
+    scenario = setup.scenario
+    kind = PLANTS[scenario.integration.plant]
+    if kind is MujocoPlant:
+        plant = MujocoPlant(setup.plant, friction=scenario.ground.friction,
+                            timestep=setup.settings.control_period_s / setup.settings.substeps,
+                            on_violation=scenario.ground.on_violation)
+    else:
+        plant = ModelPlant(setup.plant, method=setup.settings.method, friction=scenario.ground.friction)
+    plant.reset(setup.zeta0, setup.qdot0)
+    return plant
+
+
+def simulate_setup(setup: RunSetup, *, progress=None) -> Result:
+    """Simulate a built run on its plant with the loop its engine names; the Result's metadata as
+    :func:`run_scenario` writes it."""
+    scenario, settings = setup.scenario, setup.settings
+    plant = make_plant(setup)
+    plan = LoopPlan.from_settings(settings)
+    if setup.engine.compiled:
+        stepper_type = CompiledLoopStepper if isinstance(plant, ModelPlant) else CompiledLawStepper
+    else:
+        stepper_type = PythonStepper
+    stepper = stepper_type(plant, setup.controller, setup.reference, setup.disturbances, plan, settings,
+                           measures_force=scenario.controller.measured_force)
+    result = run_loop(stepper, plant, plan, settings, stop_on_violation=scenario.ground.on_violation == "stop",
+                      progress=progress)
+    result.metadata.update(engine=setup.engine.name, engine_reason=setup.engine.reason, scenario=scenario.name,
+                           robot=setup.robot.name, controller=scenario.controller.name, seed=scenario.seed,
+                           slope_deg=scenario.slope_deg)
+    return result
 
 
 def warm_up() -> float:

@@ -182,7 +182,7 @@ class IntegrationSchema(_Strict):
     # (0 = evaluate the exact reference every time; ~1e-9 m/s² difference at 2 ms, see SampledReference).
     reference_step_s: Annotated[float, Field(ge=0, le=0.1, allow_inf_nan=False)] = 0.002
     # "model": the integrated model (eq. 7, no slip by construction); "mujoco": MuJoCo with real contact
-    # (momaslope.sim.mujoco_plant), one MuJoCo step per RK4 step (control_period_s / substeps).
+    # (momaslope.sim.plants.MujocoPlant), one MuJoCo step per plant step (control_period_s / substeps).
     plant: Literal["model", "mujoco"] = "model"
 
 
@@ -263,6 +263,9 @@ class Scenario(_Strict):
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-6 * ratio:
                 raise ValueError(f"controller.anfc.update_period_s ({update:g}) must be a whole number of "
                                  f"integration.control_period_s ({self.integration.control_period_s:g})")
+        if self.integration.plant == "mujoco" and self.integration.mode != "sampled":
+            raise ValueError("integration.mode must be \"sampled\" with integration.plant = \"mujoco\" (MuJoCo "
+                             "integrates its own state; the controller cannot be inside its ODE)")
         if self.integration.mode == "continuous" and self.integration.method != "rk4":
             raise ValueError("integration.method must be \"rk4\" with integration.mode = \"continuous\" (the "
                              "controller's state is integrated with the plant by RK4)")

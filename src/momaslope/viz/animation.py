@@ -70,7 +70,7 @@ class RunData:
 
 
 def _zeta_names(n_joints: int) -> list[str]:
-    from ..sim.simulator import column_names
+    from ..sim.log_layout import column_names
     return column_names(n_joints)["zeta"]
 
 

@@ -516,7 +516,7 @@ def rk4_step(params, work, state, tau, f_ext, dt, out, placed=False):
         out[i] = state[i] + sixth * (stages[0, i] + 2.0 * stages[1, i] + 2.0 * stages[2, i] + stages[3, i])
 
 
-#: Plant integrators of :func:`plant_step` (see :class:`momaslope.sim.simulator.IntegrationMethod`).
+#: Plant integrators of :func:`plant_step` (see :class:`momaslope.sim.result.IntegrationMethod`).
 METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER = 0, 1
 
 

@@ -1,0 +1,180 @@
+"""The compiled law on a plant measured from Python (MuJoCo): the controller's law kernel once per control
+period, the plant stepped by its own library.
+
+What :mod:`.compiled_loop` does on the model plant, for a plant that cannot run inside Numba: each period the
+reference segments, the compiled kinematics and the law kernel run in one dispatch (:func:`law_period`) on
+the ζ, q̇ the plant measured, instead of the Python controller's ``compute``. At the logged samples the
+controller rebuilds its signals from the recorded ∫γ and compensation (``signals_at``); at the end it takes
+over the loop's state (``resume_sampled``).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from .._jit import kernel
+from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, control_step,
+                           make_law_workspace, model_compensation)
+from ..control.protocol import ControlOutput
+from ..errors import SimulationDiverged
+from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, CompiledModel, pose_and_jacobian
+from ..model.constraints import zeta_dot_into
+from ..reference import Reference
+from .disturbances import Disturbances, disturbance_at
+from .log_layout import RunLog
+from .loop import LoopPlan, check_sample, record_sample
+from .reference import SampledReference, evaluate_segments
+from .result import SimulationSettings
+
+__all__ = ["CompiledLawStepper", "law_period", "CHUNK_STEPS"]
+
+#: Control steps per chunk (between chunks: progress, contact checks, interrupts).
+CHUNK_STEPS = 1000
+
+
+@kernel
+def law_period(params, work, law, law_work, model_params, model_work, segments, segment_step, t, zeta, qdot,
+               measured_force, use_force, integral, g, nfs_mode, nfs_dt, integral_dt, pose, jacobian, zeta_dot,
+               reference):
+    """One control period of a compiled law at a (ζ, q̇) measured on another plant: the reference at ``t``,
+    x and J (eqs. 1, 2, 5), ζ̇ = S̄q̇, computed torque's g if the law needs it, then
+    :func:`~momaslope.control.law.control_step` (τ in ``law_work.tau``). The same calls as one step of the
+    compiled loop, in one dispatch from Python. Returns False on a non-finite NFS input or a singular J_c."""
+    evaluate_segments(segments, segment_step, t, reference)
+    pose_and_jacobian(params, work, zeta, pose, jacobian)
+    zeta_dot_into(zeta, qdot, params.constants[C_WHEEL_RADIUS], params.constants[C_TRACK], zeta_dot)
+    if law.compensation == COMPENSATION_MODEL and not model_compensation(
+            model_params, model_work, law, law_work, zeta, qdot, pose, jacobian, reference, g):
+        return False
+    return control_step(law, law_work, zeta, zeta_dot, qdot, pose, jacobian, reference, measured_force, use_force,
+                        integral, g, nfs_mode, nfs_dt, integral_dt)
+
+
+class CompiledLawStepper:
+    """The steps of a compiled law on ``plant`` (any :class:`~momaslope.sim.plants.Plant`; used for MuJoCo)."""
+
+    def __init__(self, plant, controller, reference: SampledReference, disturbances: Disturbances, plan: LoopPlan,
+                 settings: SimulationSettings, *, measures_force: bool = False):
+        self.plant, self.controller, self.reference, self.disturbances = plant, controller, reference, disturbances
+        self.plan, self.settings, self.measures_force = plan, settings, bool(measures_force)
+        self.chunk_steps = CHUNK_STEPS
+        model = plant.model
+        self._disturbance_arrays = disturbances.compiled_arrays()
+        self._tau_dist, self._force_dist = np.zeros(model.n_q), np.zeros(6)
+        self._no_force = np.zeros(6)
+        compiled = CompiledModel.from_model(model)
+        self.params, self.work = compiled.params, compiled.workspace()
+        controller_model = controller.compensation_model()
+        compensation = compiled if controller_model is None else controller_model
+        self.model_params, self.model_work = compensation.params, compensation.workspace()
+        self.law = controller.compiled_law()
+        m = self.law.gains.rows.size
+        self.law_work = make_law_workspace(model.n_q, m, self.law.nfs_centers.shape[2], with_parts=False)
+        self.integral, self.first_call, self.held = controller.compiled_state()
+        self.g = self.held.copy()
+        self.g_step = np.zeros(m)
+        self.update_every = int(controller.update_every)
+        self.segments, self.segment_step = reference.coefficients, reference.step_s
+        self.pose, self.jacobian = np.zeros(6), np.zeros((6, model.n_q))
+        self.zeta_dot, self.reference_rows = np.zeros(model.n_zeta), np.zeros((3, 6))
+        self.signals = controller.compiled_signals()
+        self.calls = 0
+
+    def _measured_force(self, t):
+        return self.disturbances.force(t) if self.measures_force else None
+
+    def _disturbance_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(τ_dist, F_ext) at ``t`` (s) by the compiled loop's kernel (buffers, overwritten by the next call)."""
+        disturbance_at(t, *self._disturbance_arrays, self._tau_dist, self._force_dist)
+        return self._tau_dist, self._force_dist
+
+    def prepare(self):
+        zeta, qdot = self.plant.measure()
+        start = _time.perf_counter()
+        output = self.controller.signals_at(zeta, qdot, self.reference(0.0), integral=self.integral.copy(),
+                                            compensation=self.g.copy() if self.signals.compensation else None,
+                                            f_ext=self._measured_force(0.0))
+        # warm-up: the period kernel on copies (compiles it or loads it from the cache)
+        law_period(self.params, self.work, self.law, make_law_workspace(self.plant.model.n_q, self.g.size,
+                                                                         self.law.nfs_centers.shape[2],
+                                                                         with_parts=False),
+                   self.model_params, self.model_work, self.segments, self.segment_step, 0.0, zeta.copy(),
+                   qdot.copy(), self._no_force, False, self.integral.copy(), self.g.copy(), NFS_HOLD, 0.0, 0.0,
+                   np.zeros(6), np.zeros_like(self.jacobian), np.zeros_like(self.zeta_dot), np.zeros((3, 6)))
+        signals = tuple((key, int(np.size(value))) for key, value in output.signals.items())
+        return signals, _time.perf_counter() - start
+
+    def _step(self, k: int, t: float, zeta, qdot, *, final: bool, want_output: bool):
+        """τ for period ``k`` at time ``t`` (s) (and, if ``want_output``, the output for the log)."""
+        integral_before = self.integral.copy()
+        if final:
+            mode = NFS_EVALUATE
+            self.held[:] = self.g
+        elif (self.first_call + k) % self.update_every == 0:
+            mode = NFS_ADAPT
+        else:
+            mode = NFS_HOLD
+        adapt = mode == NFS_ADAPT and self.first_call + k > 0
+        g_before = self.g.copy() if adapt else None
+        f_measured = self._measured_force(t)
+        force = self._no_force if f_measured is None else np.ascontiguousarray(f_measured, dtype=float)
+        ok = law_period(self.params, self.work, self.law, self.law_work, self.model_params, self.model_work,
+                        self.segments, self.segment_step, t, zeta, qdot, force,
+                        self.measures_force and f_measured is not None, self.integral, self.g, mode,
+                        self.plan.period * self.update_every, 0.0 if final else self.plan.period, self.pose,
+                        self.jacobian, self.zeta_dot, self.reference_rows)
+        tau = self.law_work.tau.copy()
+        if not ok or not math.isfinite(float(tau.sum())):
+            raise SimulationDiverged(t, "non-finite torque from the controller")
+        if adapt:
+            self.g_step[:] = np.abs(self.g - g_before)
+        if not final:
+            self.calls = k + 1
+        if not want_output:
+            return tau, None, None
+        ref = Reference(pose=self.reference_rows[0].copy(), velocity=self.reference_rows[1].copy(),
+                        acceleration=self.reference_rows[2].copy())
+        signals = self.signals
+        output = self.controller.signals_at(zeta, qdot, ref, integral=integral_before,
+                                            compensation=self.g.copy() if signals.compensation else None,
+                                            f_ext=f_measured)
+        output.signals[signals.torque] = tau.copy()
+        if signals.update_step is not None:
+            output.signals[signals.effective_rules] = 1.0 / np.sum(self.law.nfs_phi ** 2, axis=1)
+            output.signals[signals.update_step] = self.g_step.copy()
+        return tau, ref, ControlOutput(tau=tau, state_rate=output.state_rate, signals=output.signals)
+
+    def _record(self, log: RunLog, t, zeta, qdot, ref, output, tau_disturbance, force):
+        row = log.next_row()
+        error, condition = record_sample(row, log.layout, self.plant.model, t, zeta, qdot, ref, output,
+                                         tau_disturbance, force)
+        self.plant.record(row, log.layout, t)
+        log.commit()
+        check_sample(self.settings, t, np.concatenate([zeta, qdot]), error, condition)
+
+    def advance(self, begin: int, end: int, log: RunLog) -> None:
+        plan, disturbances = self.plan, self.disturbances
+        period, dt = plan.period, plan.dt
+        for k in range(begin, end):
+            t = k * period
+            zeta, qdot = self.plant.measure()
+            if k == plan.steps:
+                _, ref, output = self._step(k, t, zeta, qdot, final=True, want_output=True)
+                self._record(log, t, zeta, qdot, ref, output, disturbances.torque(t), disturbances.force(t))
+                return
+            logged = k % plan.log_every == 0
+            tau, ref, output = self._step(k, t, zeta, qdot, final=False, want_output=logged)
+            if logged:
+                self._record(log, t, zeta, qdot, ref, output, disturbances.torque(t + 0.5 * dt),
+                             disturbances.force(t + 0.5 * dt))
+            self.plant.advance(tau, t, period, plan.substeps, self._disturbance_at)
+
+    def complete(self, log: RunLog) -> None:
+        pass  # every row is written whole at its sample
+
+    def finish(self, completed: bool) -> None:
+        self.controller.resume_sampled(integral=self.integral, calls=self.first_call + self.calls,
+                                       held_g_hat=self.held if completed else self.g.copy())

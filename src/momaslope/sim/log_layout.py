@@ -1,0 +1,264 @@
+"""The log of a run, laid out once: every column's name, its block, its offset, the width.
+
+A run logs one row per logged sample (every ``integration.log_period_s``) into a 2-D array whose columns
+:class:`LogLayout` names; ``timeseries.csv`` is that array with these names as its header. Every loop writes
+its rows through a layout, and every reader (metrics, figures, the animation, the cross-check, the task rows)
+reads through one: no other module spells a column name.
+
+Blocks, in order (n arm joints, m controlled rows)::
+
+    time        t (s)
+    zeta        x_m, y_m, phi_m, phi_L, phi_R, q1..qn          ζ (m, rad)
+    qdot        dphi_L, dphi_R, dq1..dqn                        q̇ (rad/s)
+    pose        p_x, p_y, p_z, euler_phi, euler_theta, euler_psi x (m, rad), eq. (2)
+    pose_d      <pose>_d                                        x_d
+    velocity    v_<pose>                                        ẋ = J q̇ (m/s, rad/s)
+    velocity_d  v_<pose>_d                                      ẋ_d
+    error       e_<pose>                                        e = x − x_d, Euler rows wrapped (eq. 11)
+    error_rate  de_<pose>                                       ė = ẋ − ẋ_d
+    tau         tau_L, tau_R, tau_1..tau_n                      τ the controller applied (N·m)
+    tau_dist    tau_dist_<actuator>                             disturbance torques (N·m)
+    f_ext       f_ext_x, f_ext_y, f_ext_z, f_ext_phi, ...       F_ext at the end-effector (N, N·m)
+    jacobian_condition                                          cond(J)
+    signals     ctrl_<key> or ctrl_<key>_<i>                    the controller's named signals
+    mujoco      slip_*, normal_*, friction_*, liftoff_mm, ...   MuJoCo's contact readings (MuJoCo plant only)
+    contact     normal_force_*_n, friction_demand_*, zmp_*, ... the model's contact forces and margins
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["LogLayout", "RunLog", "BLOCKS", "POSE_NAMES", "POSITION_NAMES", "EULER_NAMES", "FORCE_NAMES",
+           "CONTACT_COLUMNS", "CONTACT_NORMAL", "CONTACT_DEMAND", "CONTACT_ZMP", "CONTACT_ZMP_MARGIN",
+           "CONTACT_FORCE_ANGLE", "MUJOCO_COLUMNS", "MUJOCO_WHEELS", "MUJOCO_CONTACTS", "MUJOCO_SLIP_LONG",
+           "MUJOCO_SLIP_LAT", "MUJOCO_SLIP_DISTANCE", "MUJOCO_NORMAL", "MUJOCO_FRICTION", "MUJOCO_LIFTOFF",
+           "MUJOCO_TILT", "MUJOCO_VIOLATION", "MUJOCO_END_EFFECTOR", "SIGNAL_PREFIX", "column_names"]
+
+#: The six task coordinates x (eq. 2) as they name columns.
+POSE_NAMES = ("p_x", "p_y", "p_z", "euler_phi", "euler_theta", "euler_psi")
+POSITION_NAMES, EULER_NAMES = POSE_NAMES[:3], POSE_NAMES[3:]
+#: The components of F_ext (force along B's axes, then the generalised forces of the Euler angles).
+FORCE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+#: The model's contact block (:mod:`momaslope.sim.contact_log`): the normal forces [left, right, caster] (N),
+#: the drive wheels' friction demands μ_req, the ZMP on the slope (m), its signed margin to the support triangle
+#: (m) and the force-angle stability measure.
+CONTACT_NORMAL = ("normal_force_left_n", "normal_force_right_n", "normal_force_caster_n")
+CONTACT_DEMAND = ("friction_demand_left", "friction_demand_right")
+CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE = ("zmp_x_m", "zmp_y_m"), "zmp_margin_m", "force_angle_measure"
+CONTACT_COLUMNS = (*CONTACT_NORMAL, *CONTACT_DEMAND, *CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE)
+#: MuJoCo's wheels and contacts as they name the ``mujoco`` block's columns.
+MUJOCO_WHEELS, MUJOCO_CONTACTS = ("L", "R"), ("L", "R", "C")
+#: The ``mujoco`` block (MuJoCo plant only), per wheel [L, R]: the contact point's slip velocity along and across
+#: the heading (mm/s) and its slip distance (mm); per contact [L, R, C] the normal and friction force (N);
+#: O_m's height offset (mm), the platform's tilt (deg), the end-effector position MuJoCo computes (m, in B) and a
+#: violation flag (1 from t > 0 when a contact is lost or a wheel slides).
+MUJOCO_SLIP_LONG = tuple(f"slip_long_{wheel}" for wheel in MUJOCO_WHEELS)
+MUJOCO_SLIP_LAT = tuple(f"slip_lat_{wheel}" for wheel in MUJOCO_WHEELS)
+MUJOCO_SLIP_DISTANCE = tuple(f"slip_distance_{wheel}" for wheel in MUJOCO_WHEELS)
+MUJOCO_NORMAL = tuple(f"normal_{contact}" for contact in MUJOCO_CONTACTS)
+MUJOCO_FRICTION = tuple(f"friction_{contact}" for contact in MUJOCO_CONTACTS)
+MUJOCO_LIFTOFF, MUJOCO_TILT, MUJOCO_VIOLATION = "liftoff_mm", "tilt_deg", "contact_violation"
+MUJOCO_END_EFFECTOR = ("mj_p_x", "mj_p_y", "mj_p_z")
+MUJOCO_COLUMNS = (*(name for index in range(len(MUJOCO_WHEELS)) for name in (
+                      MUJOCO_SLIP_LONG[index], MUJOCO_SLIP_LAT[index], MUJOCO_SLIP_DISTANCE[index])),
+                  *(name for index in range(len(MUJOCO_CONTACTS)) for name in (MUJOCO_NORMAL[index], MUJOCO_FRICTION[index])),
+                  MUJOCO_LIFTOFF, MUJOCO_TILT, *MUJOCO_END_EFFECTOR, MUJOCO_VIOLATION)
+#: Prefix of the controller's signal columns.
+SIGNAL_PREFIX = "ctrl_"
+
+#: Block names in log order.
+BLOCKS = ("time", "zeta", "qdot", "pose", "pose_d", "velocity", "velocity_d", "error", "error_rate", "tau",
+          "tau_dist", "f_ext", "jacobian_condition", "signals", "mujoco", "contact")
+
+
+def _joint_names(n_joints: int) -> dict[str, tuple[str, ...]]:
+    joints = tuple(f"q{i}" for i in range(1, n_joints + 1))
+    actuators = ("L", "R", *(str(i) for i in range(1, n_joints + 1)))
+    return {"zeta": ("x_m", "y_m", "phi_m", "phi_L", "phi_R", *joints),
+            "qdot": ("dphi_L", "dphi_R", *(f"d{name}" for name in joints)), "actuators": actuators}
+
+
+def _signal_columns(key: str, size: int) -> tuple[str, ...]:
+    return (f"{SIGNAL_PREFIX}{key}",) if size == 1 else tuple(f"{SIGNAL_PREFIX}{key}_{i}" for i in range(size))
+
+
+@dataclass(frozen=True)
+class LogLayout:
+    """The columns of a run's log for an arm of ``n_joints`` joints.
+
+    Parameters
+    ----------
+    n_joints : n.
+    signals : the controller's signals as ((key, size), ...), in the order it returns them.
+    mujoco : whether the MuJoCo plant's ``mujoco`` block is present.
+    contact : whether the model's ``contact`` block is present.
+    """
+
+    n_joints: int
+    signals: tuple[tuple[str, int], ...] = ()
+    mujoco: bool = False
+    contact: bool = True
+    _names: dict = field(init=False, repr=False, compare=False)
+    _slices: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        joint = _joint_names(self.n_joints)
+        names = {
+            "time": ("t",), "zeta": joint["zeta"], "qdot": joint["qdot"], "pose": POSE_NAMES,
+            "pose_d": tuple(f"{name}_d" for name in POSE_NAMES),
+            "velocity": tuple(f"v_{name}" for name in POSE_NAMES),
+            "velocity_d": tuple(f"v_{name}_d" for name in POSE_NAMES),
+            "error": tuple(f"e_{name}" for name in POSE_NAMES), "error_rate": tuple(f"de_{name}" for name in POSE_NAMES),
+            "tau": tuple(f"tau_{name}" for name in joint["actuators"]),
+            "tau_dist": tuple(f"tau_dist_{name}" for name in joint["actuators"]),
+            "f_ext": tuple(f"f_ext_{name}" for name in FORCE_NAMES), "jacobian_condition": ("jacobian_condition",),
+            "signals": tuple(name for key, size in self.signals for name in _signal_columns(key, size)),
+            "mujoco": MUJOCO_COLUMNS if self.mujoco else (), "contact": CONTACT_COLUMNS if self.contact else ()}
+        slices, offset = {}, 0
+        for block in BLOCKS:
+            slices[block] = slice(offset, offset + len(names[block]))
+            offset += len(names[block])
+        object.__setattr__(self, "signals", tuple((str(key), int(size)) for key, size in self.signals))
+        object.__setattr__(self, "_names", names)
+        object.__setattr__(self, "_slices", slices)
+
+    @property
+    def width(self) -> int:
+        """Columns per row."""
+        return self._slices[BLOCKS[-1]].stop
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Every column name, in order (the header of ``timeseries.csv``)."""
+        return tuple(name for block in BLOCKS for name in self._names[block])
+
+    @property
+    def actuators(self) -> tuple[str, ...]:
+        """Actuator labels L, R, 1..n (the keys of the per-actuator metrics)."""
+        return _joint_names(self.n_joints)["actuators"]
+
+    def names(self, block: str) -> tuple[str, ...]:
+        """The column names of ``block`` (one of :data:`BLOCKS`)."""
+        return self._names[block]
+
+    def slice(self, block: str) -> slice:
+        """Where ``block`` sits in a row."""
+        return self._slices[block]
+
+    def has(self, block: str) -> bool:
+        """Whether ``block`` has any column in this layout."""
+        return bool(self._names[block])
+
+    def signal_slice(self, key: str) -> slice | None:
+        """Where the controller signal ``key`` sits in a row, or None if the controller has no such signal."""
+        offset = self._slices["signals"].start
+        for name, size in self.signals:
+            if name == key:
+                return slice(offset, offset + size)
+            offset += size
+        return None
+
+    def signal_names(self, key: str) -> tuple[str, ...]:
+        """The column names of the controller signal ``key`` (empty if it has none)."""
+        for name, size in self.signals:
+            if name == key:
+                return _signal_columns(name, size)
+        return ()
+
+    def take(self, columns: Mapping[str, np.ndarray], block: str) -> np.ndarray:
+        """Block ``block`` of a dict of columns (a Result's, or ``timeseries.csv`` read back) as an (N, k) array."""
+        return np.column_stack([np.asarray(columns[name], dtype=float) for name in self._names[block]])
+
+    def take_signal(self, columns: Mapping[str, np.ndarray], key: str) -> np.ndarray:
+        """The controller signal ``key`` of a dict of columns as an (N, size) array."""
+        return np.column_stack([np.asarray(columns[name], dtype=float) for name in self.signal_names(key)])
+
+    @classmethod
+    def from_columns(cls, names: Sequence[str], *, strict: bool = True) -> "LogLayout":
+        """The layout of a log with these column names (e.g. the header of a ``timeseries.csv``).
+
+        ``strict``: the names must be exactly the layout's, in order; otherwise only the arm's size, the
+        signals and the plant blocks are read from them (for a log with some columns only).
+
+        Raises
+        ------
+        ValueError
+            If ``strict`` and the names are not a log of this package's layout (the first column that differs
+            is named).
+        """
+        names = list(names)
+        joints = sum(1 for name in names if name.startswith("q") and name[1:].isdigit())
+        actuators = sum(1 for name in names if name.startswith("tau_") and name[4:].isdigit())
+        n_joints = max(joints, actuators)
+        tail = [name for name in names if name not in set(cls(n_joints, contact=False).columns)]
+        mujoco = all(name in tail for name in MUJOCO_COLUMNS)
+        contact = all(name in tail for name in CONTACT_COLUMNS)
+        signal_names = [name for name in tail if name.startswith(SIGNAL_PREFIX)]
+        signals: list[list] = []
+        for name in signal_names:
+            stem = name[len(SIGNAL_PREFIX):]
+            key, _, index = stem.rpartition("_")
+            if index.isdigit() and key and signals and signals[-1][0] == key and signals[-1][1] == int(index):
+                signals[-1][1] += 1
+            elif index == "0" and key:
+                signals.append([key, 1])
+            else:
+                signals.append([stem, 1])
+        layout = cls(n_joints, signals=tuple(tuple(item) for item in signals), mujoco=mujoco, contact=contact)
+        if strict and layout.columns != tuple(names):
+            expected = layout.columns
+            first = next((i for i, (a, b) in enumerate(zip(expected, names)) if a != b), min(len(expected), len(names)))
+            found = names[first] if first < len(names) else "(end)"
+            wanted = expected[first] if first < len(expected) else "(end)"
+            raise ValueError(f"column {first + 1} is '{found}', expected '{wanted}' (not a momaslope log of a "
+                             f"{n_joints}-joint arm)")
+        return layout
+
+
+class RunLog:
+    """The logged rows of a run: a preallocated (capacity, width) array written row by row through a
+    :class:`LogLayout`; a row counts once :meth:`commit` is called (an interrupt mid-row leaves it out)."""
+
+    def __init__(self, layout: LogLayout, capacity: int):
+        self.layout = layout
+        self.data = np.zeros((max(int(capacity), 1), layout.width))
+        self.count = 0
+
+    def next_row(self) -> np.ndarray:
+        """The row to write next (a view; zeroed)."""
+        row = self.data[self.count]
+        row[:] = 0.0
+        return row
+
+    def commit(self) -> None:
+        """Count the row written into :meth:`next_row`."""
+        self.count += 1
+
+    def truncate(self, count: int) -> None:
+        """Keep only the first ``count`` rows."""
+        self.count = min(self.count, int(count))
+
+    @property
+    def rows(self) -> np.ndarray:
+        """The committed rows (a view)."""
+        return self.data[:self.count]
+
+    def block(self, block: str, start: int = 0) -> np.ndarray:
+        """Block ``block`` of the committed rows from ``start`` on (a view)."""
+        return self.data[start:self.count, self.layout.slice(block)]
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """{name: column} of the committed rows, in layout order (views into one array)."""
+        rows = self.rows
+        return {name: rows[:, index] for index, name in enumerate(self.layout.columns)}
+
+
+def column_names(n_joints: int) -> dict[str, list[str]]:
+    """The names of the ζ, q̇, pose and actuator blocks for an n-joint arm (from :class:`LogLayout`)."""
+    layout = LogLayout(n_joints)
+    return {"zeta": list(layout.names("zeta")), "qdot": list(layout.names("qdot")), "pose": list(POSE_NAMES),
+            "actuators": list(layout.actuators)}

@@ -1,0 +1,195 @@
+"""The one loop skeleton: the step and log plan, failure capture, result assembly and metadata of every run.
+
+Three steppers run a scenario — the Python loop (:mod:`.python_loop`), the compiled loop
+(:mod:`.compiled_loop`) and the compiled law on another plant (:mod:`.law_stepper`) — and each supplies only
+its stepping (:class:`Stepper`); :func:`run_loop` does the rest, the same way for all of them:
+
+* the plan (:class:`LoopPlan`): control steps k = 0 … N (k = N is the final sample at t = T), a log row every
+  ``log_every``-th step, run in chunks of ``Stepper.chunk_steps`` between which Python reports progress and
+  can be interrupted;
+* the log (:class:`~momaslope.sim.log_layout.RunLog`): one layout for the robot, the controller's signals and
+  the plant's blocks;
+* failure capture: a numerical failure (:class:`~momaslope.errors.SimulationDiverged` from the stepper, or a
+  floating-point error) ends the run as ``diverged`` with its time and cause; a contact violation with
+  ``[ground] on_violation = "stop"`` ends it as ``stopped`` at the first logged sample with one; SIGINT/SIGTERM
+  (``KeyboardInterrupt``) as ``interrupted``; the log up to there is kept in every case;
+* the result: the derived columns (:meth:`Stepper.complete`), the contact columns (the plant's), the
+  :class:`~momaslope.sim.result.Result` with its status, timing and the plant's metadata.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time as _time
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+
+from ..control.error_system import pose_error
+from ..errors import SimulationDiverged, SimulationInterrupted
+from ..reference import Reference
+from .log_layout import LogLayout, RunLog
+from .result import Result, RunStatus, SimulationSettings
+
+__all__ = ["LoopPlan", "Stepper", "run_loop", "record_sample", "check_sample", "quick_check", "interruption"]
+
+
+@dataclass(frozen=True)
+class LoopPlan:
+    """Step counts of a run: N control steps of period T_c, ``substeps`` plant steps of T_c/substeps each,
+    a log row every ``log_every``-th control step (and at the final sample, step N)."""
+
+    steps: int
+    period: float
+    substeps: int
+    log_every: int
+
+    @classmethod
+    def from_settings(cls, settings: SimulationSettings) -> "LoopPlan":
+        period = settings.control_period_s
+        return cls(steps=int(round(settings.duration_s / period)), period=period, substeps=int(settings.substeps),
+                   log_every=max(1, int(round(settings.log_period_s / period))))
+
+    @property
+    def dt(self) -> float:
+        """The plant step T_c/substeps (s)."""
+        return self.period / self.substeps
+
+    @property
+    def log_capacity(self) -> int:
+        """Most rows the log can get (every ``log_every``-th step and the final sample)."""
+        return self.steps // self.log_every + 2
+
+
+class Stepper(Protocol):
+    """What a loop supplies to :func:`run_loop`: its stepping, nothing else.
+
+    ``chunk_steps`` control steps run per :meth:`advance` call. :meth:`prepare` warms up (compiles or loads
+    the Numba kernels) on copies, before the timed run, and says which signals the controller logs;
+    :meth:`advance` runs steps ``begin`` ≤ k < ``end`` (k = ``plan.steps`` is the final sample), writing the
+    log rows due and raising :class:`~momaslope.errors.SimulationDiverged` with the time and cause of a
+    numerical failure; :meth:`complete` fills the columns a stepper did not write at log time (the compiled
+    loop's); :meth:`finish` hands the loop's state back to the controller.
+    """
+
+    chunk_steps: int
+
+    def prepare(self) -> tuple[tuple[tuple[str, int], ...], float]:
+        """((signal key, size), ...) of the controller's logged signals, and the warm-up's seconds."""
+
+    def advance(self, begin: int, end: int, log: RunLog) -> None:
+        """Run control steps ``begin`` ≤ k < ``end``."""
+
+    def complete(self, log: RunLog) -> None:
+        """Fill the derived columns of the rows logged (idempotent)."""
+
+    def finish(self, completed: bool) -> None:
+        """Hand the loop's state (∫γ, the NFS's multirate phase) back to the controller."""
+
+
+def run_loop(stepper: Stepper, plant, plan: LoopPlan, settings: SimulationSettings, *, stop_on_violation: bool,
+             progress: Callable[[float], None] | None = None) -> Result:
+    """Run ``stepper`` on ``plant`` through ``plan``; return the :class:`~momaslope.sim.result.Result`.
+
+    ``plant`` (a :class:`~momaslope.sim.plants.Plant`) gives the log's plant blocks, the contact picture at
+    the logged samples (:meth:`~momaslope.sim.plants.Plant.contact`) and the run's metadata.
+    ``stop_on_violation``: a contact violation ends the run (``[ground] on_violation = "stop"``).
+    """
+    signals, compile_time = stepper.prepare()
+    layout = LogLayout(plant.model.n_joints, signals=signals, **plant.log_blocks)
+    log = RunLog(layout, plan.log_capacity)
+    status, failure, checked, violation = RunStatus.COMPLETED, None, 0, None
+    start = _time.perf_counter()
+    try:
+        for begin in range(0, plan.steps + 1, stepper.chunk_steps):  # steps + 1: the final sample is step N
+            end = min(begin + stepper.chunk_steps, plan.steps + 1)
+            stepper.advance(begin, end, log)
+            if stop_on_violation:
+                violation = plant.contact(log, checked)
+                checked = log.count
+                if violation is not None:
+                    break
+            if progress is not None and end <= plan.steps:
+                progress(end * plan.period)
+    except SimulationDiverged as exc:
+        status, failure = RunStatus.DIVERGED, exc
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        status, failure = RunStatus.DIVERGED, SimulationDiverged(_last_time(log), f"{type(exc).__name__}: {exc}")
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM through the CLI's handler: keep the log so far
+        if log.count == 0:
+            stepper.finish(False)
+            raise  # nothing logged yet: nothing to keep
+        status, failure = RunStatus.INTERRUPTED, interruption(exc, _last_time(log))
+    wall = _time.perf_counter() - start
+    stepper.finish(status == RunStatus.COMPLETED)
+    stepper.complete(log)
+    if violation is None:
+        violation = plant.contact(log, checked)  # the rows not checked yet (all of them in "report" mode)
+    if stop_on_violation and violation is not None:  # the first violation, before any later failure
+        index, cause = violation
+        log.truncate(index + 1)
+        status, failure = RunStatus.STOPPED, SimulationDiverged(_last_time(log), cause)
+    if progress is not None:
+        progress(settings.duration_s if failure is None else failure.time_s)
+    columns = log.columns()
+    simulated = failure.time_s if failure is not None else settings.duration_s
+    return Result(columns=columns, status=status, failure=failure, wall_time_s=wall, simulated_s=simulated,
+                  settings=settings, metadata=plant.metadata(log), compile_time_s=compile_time, layout=layout)
+
+
+def _last_time(log: RunLog) -> float:
+    return float(log.data[log.count - 1, log.layout.slice("time").start]) if log.count else 0.0
+
+
+def interruption(exc: KeyboardInterrupt, t: float) -> SimulationInterrupted:
+    """The :class:`SimulationInterrupted` of a KeyboardInterrupt (SIGINT, or the signal it carries) at ``t``."""
+    return SimulationInterrupted(t, getattr(exc, "signum", signal.SIGINT))
+
+
+def record_sample(row: np.ndarray, layout: LogLayout, model, t: float, zeta: np.ndarray, qdot: np.ndarray,
+                  ref: Reference, output, tau_disturbance, force) -> tuple[np.ndarray, float]:
+    """Write one log row: the state, x = FK(ζ) and ẋ = Jq̇ (eqs. 1, 2, 5; Remark 2), the reference, the errors of
+    eq. (11), τ, the disturbances, cond(J) and the controller's signals; return the pose error (6,) and cond(J)
+    for the checks. ``model`` gives the kinematics (a :class:`~momaslope.model.SlopeModel`)."""
+    pose = model.pose(zeta)
+    jacobian = model.jacobian(zeta)
+    velocity = jacobian @ qdot
+    error = pose_error(pose, ref.pose)
+    condition = float(np.linalg.cond(jacobian))
+    for block, values in (("time", t), ("zeta", zeta), ("qdot", qdot), ("pose", pose), ("pose_d", ref.pose),
+                          ("velocity", velocity), ("velocity_d", ref.velocity), ("error", error),
+                          ("error_rate", velocity - ref.velocity), ("tau", output.tau),
+                          ("tau_dist", tau_disturbance), ("f_ext", force), ("jacobian_condition", condition)):
+        row[layout.slice(block)] = values
+    for key, value in output.signals.items():
+        where = layout.signal_slice(key)
+        if where is not None:
+            row[where] = np.ravel(value)
+    return error, condition
+
+
+def check_sample(settings: SimulationSettings, t: float, plant_state: np.ndarray, error: np.ndarray,
+                 condition: float | None) -> None:
+    """Raise :class:`SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
+    if not np.all(np.isfinite(plant_state)):
+        raise SimulationDiverged(t, "non-finite state")
+    if condition is not None and not condition < settings.max_jacobian_condition:
+        raise SimulationDiverged(t, f"singular Jacobian (cond(J) = {condition:.3g} > "
+                                    f"{settings.max_jacobian_condition:.3g})")
+    position_error = float(np.linalg.norm(error[:3]))
+    if not position_error <= settings.max_position_error_m:
+        raise SimulationDiverged(t, f"runaway position error {position_error:.3g} m > "
+                                    f"{settings.max_position_error_m:g} m")
+    orientation_error = float(np.abs(error[3:]).max())
+    if not orientation_error <= math.radians(settings.max_orientation_error_deg):
+        raise SimulationDiverged(t, f"runaway orientation error {math.degrees(orientation_error):.3g}° > "
+                                    f"{settings.max_orientation_error_deg:g}°")
+
+
+def quick_check(settings: SimulationSettings, model, t: float, state: np.ndarray, reference) -> None:
+    """The check between log samples (finite state, runaway error; no cond(J)), as :func:`check_sample` raises it."""
+    finite = bool(np.all(np.isfinite(state)))
+    error = pose_error(model.pose(state[:model.n_zeta]), reference(t).pose) if finite else np.full(6, np.nan)
+    check_sample(settings, t, state, error, None)

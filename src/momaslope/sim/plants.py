@@ -1,0 +1,219 @@
+"""Plants: what a loop drives. The integrated model (eq. 7, no slip by construction) and MuJoCo (real contact)
+follow one protocol, :class:`Plant`, so that every loop of :mod:`.loop` runs on either.
+
+A plant holds the true state; the controller sees only :meth:`Plant.measure` (Remark 2 of Liu & Li: ζ and q̇).
+Over one control period it integrates under a zero-order-hold τ, with the disturbance torques and F_ext held
+over each of its ``substeps`` steps at their value at the step's midpoint (:meth:`Plant.advance`). At each
+logged sample it may add its own columns (:meth:`Plant.record`), and after the loop (or every chunk, with
+``on_violation = "stop"``) it gives the contact picture at the logged samples (:meth:`Plant.contact`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Protocol
+
+import numpy as np
+
+from ..model import SlopeModel
+from .contact_log import contact_rows, first_violation
+from .log_layout import MUJOCO_CONTACTS, MUJOCO_WHEELS, LogLayout, RunLog
+from .result import IntegrationMethod
+
+__all__ = ["Plant", "ModelPlant", "MujocoPlant", "PLANTS", "DisturbanceAt"]
+
+#: ``disturbance_at(t)`` → (τ_dist (n+2,), F_ext (6,)) at time t (s).
+DisturbanceAt = Callable[[float], tuple[np.ndarray, np.ndarray]]
+
+
+class Plant(Protocol):
+    """What every loop needs of a plant.
+
+    ``model`` is the :class:`~momaslope.model.SlopeModel` of the same robot and slope: its kinematics turn the
+    measured ζ, q̇ into x and ẋ = Jq̇ for the log, as the controller does. ``log_blocks`` says which plant
+    blocks its log rows have (``{"mujoco": bool, "contact": bool}``, see
+    :class:`~momaslope.sim.log_layout.LogLayout`).
+    """
+
+    name: str
+    model: SlopeModel
+    log_blocks: dict
+
+    def reset(self, zeta0: np.ndarray, qdot0: np.ndarray) -> None:
+        """Put the robot at (ζ0, q̇0), ready to run (MuJoCo: after its contacts settled)."""
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ζ (n+5,), q̇ (n+2,)) as the controller measures them now."""
+
+    def state(self) -> np.ndarray:
+        """The measured [ζ, q̇] as one vector (for the checks)."""
+
+    def advance(self, tau: np.ndarray, t: float, period: float, substeps: int,
+                disturbance_at: DisturbanceAt) -> None:
+        """One control period from ``t`` under the held τ (N·m), in ``substeps`` steps of period/substeps."""
+
+    def record(self, row: np.ndarray, layout: LogLayout, t: float) -> None:
+        """Write this plant's block (if any) of the log row at time ``t``."""
+
+    def contact(self, log: RunLog, start: int) -> tuple[int, str] | None:
+        """Fill the contact columns of rows ``start`` on (if this plant computes them after the fact) and return
+        (row, cause) of the first contact violation from ``start`` on, or None."""
+
+    def metadata(self, log: RunLog) -> dict:
+        """What this plant adds to ``Result.metadata``."""
+
+
+def _rk4(derivative, state: np.ndarray, dt: float) -> np.ndarray:
+    k1 = derivative(state)
+    k2 = derivative(state + 0.5 * dt * k1)
+    k3 = derivative(state + 0.5 * dt * k2)
+    k4 = derivative(state + dt * k3)
+    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+class ModelPlant:
+    """The integrated model of Liu & Li as the plant: forward dynamics of eq. (7) reduced, integrated by RK4 or
+    semi-implicit Euler (:class:`~momaslope.sim.result.IntegrationMethod`). The wheels never slip here; the
+    contact forces and margins that would keep them so are computed at the logged samples
+    (:mod:`~momaslope.sim.contact_log`) and judged against μ = ``friction``."""
+
+    name = "model"
+    log_blocks = {"mujoco": False, "contact": True}
+
+    def __init__(self, model: SlopeModel, *, method: IntegrationMethod = IntegrationMethod.RK4, friction: float = 0.8):
+        self.model = model
+        self.method = IntegrationMethod(method)
+        self.friction = float(friction)
+        self._state = np.zeros(model.n_zeta + model.n_q)
+
+    def reset(self, zeta0, qdot0) -> None:
+        self._state = np.concatenate([np.asarray(zeta0, dtype=float), np.asarray(qdot0, dtype=float)])
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        n_zeta = self.model.n_zeta
+        return self._state[:n_zeta], self._state[n_zeta:]
+
+    def state(self) -> np.ndarray:
+        return self._state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Overwrite [ζ, q̇] (the continuous-mode loop integrates it with the controller's state)."""
+        self._state = state
+
+    def rate(self, state: np.ndarray, tau: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """d/dt [ζ, q̇] = [S̄(ζ)q̇, q̈] with q̈ the forward dynamics of eq. (7) under τ and F_ext."""
+        model, n_zeta = self.model, self.model.n_zeta
+        zeta, qdot = state[:n_zeta], state[n_zeta:]
+        return np.concatenate([model.zeta_dot(zeta, qdot), model.forward_dynamics(zeta, qdot, tau, force)])
+
+    def _semi_implicit_euler(self, state, tau, force, dt):
+        model, n_zeta = self.model, self.model.n_zeta
+        zeta, qdot = state[:n_zeta], state[n_zeta:]
+        qdot_next = qdot + dt * model.forward_dynamics(zeta, qdot, tau, force)
+        return np.concatenate([zeta + dt * model.zeta_dot(zeta, qdot_next), qdot_next])
+
+    def advance(self, tau, t, period, substeps, disturbance_at) -> None:
+        dt = period / substeps
+        state = self._state
+        for j in range(substeps):
+            tau_dist, force = disturbance_at(t + j * dt + 0.5 * dt)
+            tau_total = tau + tau_dist
+            if self.method == IntegrationMethod.SEMI_IMPLICIT_EULER:
+                state = self._semi_implicit_euler(state, tau_total, force, dt)
+            else:
+                state = _rk4(lambda y: self.rate(y, tau_total, force), state, dt)
+        self._state = state
+
+    def record(self, row, layout, t) -> None:
+        pass  # the contact block is filled after the fact (contact)
+
+    def contact(self, log: RunLog, start: int) -> tuple[int, str] | None:
+        if start >= log.count:
+            return None
+        layout = log.layout
+        rows = log.rows[start:]
+        log.block("contact", start)[:] = contact_rows(
+            self.model, rows[:, layout.slice("zeta")], rows[:, layout.slice("qdot")],
+            rows[:, layout.slice("tau")] + rows[:, layout.slice("tau_dist")], rows[:, layout.slice("f_ext")])
+        found = first_violation({name: log.block("contact", start)[:, i]
+                                 for i, name in enumerate(layout.names("contact"))}, self.friction)
+        return None if found is None else (start + found[0], found[1])
+
+    def metadata(self, log: RunLog) -> dict:
+        return {}
+
+
+class MujocoPlant:
+    """MuJoCo with real contact as the plant (:class:`~momaslope.mujoco.robot.MujocoRobot`): one MuJoCo step per
+    plant step; its contact readings logged at each sample (the ``mujoco`` block); a violation is a lost
+    contact or a sliding wheel (:func:`~momaslope.mujoco.robot.contact_violation`), from t > 0."""
+
+    name = "mujoco"
+    log_blocks = {"mujoco": True, "contact": False}
+
+    def __init__(self, model: SlopeModel, *, friction: float, timestep: float, on_violation: str = "report"):
+        from ..mujoco.robot import MujocoRobot
+        if on_violation not in ("report", "stop"):
+            raise ValueError(f"on_violation must be 'report' or 'stop', got {on_violation!r}")
+        self.model = model
+        self.friction = float(friction)
+        self.on_violation = on_violation
+        self.robot = MujocoRobot(model.robot, model.slope_deg, friction=friction, timestep=timestep)
+        self.slip_distance = np.zeros(2)
+
+    def reset(self, zeta0, qdot0) -> None:
+        from ..mujoco.robot import SETTLE_S
+        zeta0 = np.asarray(zeta0, dtype=float)
+        self.robot.set_state(zeta0, np.asarray(qdot0, dtype=float))
+        self.robot.settle(SETTLE_S, self.model.null_space(zeta0).T @ self.model.gravity(zeta0))
+        self.slip_distance[:] = 0.0
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.robot.measure()
+
+    def state(self) -> np.ndarray:
+        return np.concatenate(self.robot.measure())
+
+    def advance(self, tau, t, period, substeps, disturbance_at) -> None:
+        dt = period / substeps
+        for j in range(substeps):
+            tau_dist, force = disturbance_at(t + j * dt + 0.5 * dt)
+            self.robot.step(tau + tau_dist, force)
+        self.slip_distance += period * self.robot.wheel_slip_speeds()
+
+    def record(self, row, layout, t) -> None:
+        from ..mujoco.robot import contact_violation
+        state = self.robot.contact_state()
+        violation = contact_violation(state.normal, state.friction, self.friction) if t > 0 else ""
+        values = [value for index in range(len(MUJOCO_WHEELS)) for value in (
+            1e3 * float(state.slip_longitudinal[index]), 1e3 * float(state.slip_lateral[index]),
+            1e3 * float(self.slip_distance[index]))]
+        values += [value for index in range(len(MUJOCO_CONTACTS))
+                   for value in (float(state.normal[index]), float(state.friction[index]))]
+        values += [1e3 * state.liftoff, math.degrees(state.tilt), *self.robot.end_effector_position(),
+                   1.0 if violation else 0.0]
+        row[layout.slice("mujoco")] = values
+
+    def _violations(self, log: RunLog, start: int):
+        from ..mujoco.robot import contact_violation
+        names = log.layout.names("mujoco")
+        block = log.block("mujoco", start)
+        flags = block[:, names.index("contact_violation")]
+        normal = block[:, [names.index(f"normal_{name}") for name in MUJOCO_CONTACTS]]
+        friction = block[:, [names.index(f"friction_{name}") for name in MUJOCO_CONTACTS]]
+        for index in np.nonzero(flags > 0.0)[0]:
+            yield start + int(index), contact_violation(normal[index], friction[index], self.friction)
+
+    def contact(self, log: RunLog, start: int) -> tuple[int, str] | None:
+        found = next(self._violations(log, start), None)
+        return None if found is None else (found[0], f"contact violation ({found[1]})")
+
+    def metadata(self, log: RunLog) -> dict:
+        first = next(self._violations(log, 0), None)
+        time = None if first is None else float(log.data[first[0], log.layout.slice("time").start])
+        return {"plant": "mujoco", "friction": self.friction, "on_violation": self.on_violation,
+                "first_contact_violation_s": time, "first_contact_violation": None if first is None else first[1]}
+
+
+#: The plants a scenario can name (``integration.plant``).
+PLANTS = {"model": ModelPlant, "mujoco": MujocoPlant}

@@ -1,0 +1,175 @@
+"""The Python loop: any controller (the reference implementation of every other loop), on any plant.
+
+Two controller modes:
+
+* ``sampled`` — a digital controller: at t_k = k·T_c it reads (ζ, q̇) from the plant, computes τ and advances
+  its own state by one explicit Euler step (``Controller.compute``); τ is held (zero-order hold) while the
+  plant integrates T_c in ``substeps`` steps;
+* ``continuous`` — the controller inside the ODE, as the paper's Simulink model would be: the controller's
+  state (∫γ, the NFS parameters) is integrated with the plant by the same RK4, step T_c/substeps (the model
+  plant only).
+
+Disturbance torques and F_ext are held over each plant step at their value at the step's midpoint (the noise
+is a zero-order hold at its own sample time; the force a step), so no RK4 stage straddles a jump when the
+jump times are multiples of the step.
+"""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from ..control.error_system import pose_error
+from ..errors import SimulationDiverged
+from .disturbances import Disturbances
+from .log_layout import RunLog
+from .loop import LoopPlan, check_sample, record_sample, run_loop
+from .plants import ModelPlant, Plant
+from .result import Result, SimulationMode, SimulationSettings
+
+__all__ = ["PythonStepper", "simulate", "CHUNK_STEPS"]
+
+#: Control steps per chunk of the Python loop (between chunks: progress, contact checks, interrupts).
+CHUNK_STEPS = 1000
+
+
+class PythonStepper:
+    """The steps of the Python loop: ``controller`` (any :class:`~momaslope.control.protocol.Controller`) on
+    ``plant`` (any :class:`~momaslope.sim.plants.Plant`; continuous mode needs the model plant)."""
+
+    def __init__(self, plant: Plant, controller, reference, disturbances: Disturbances, plan: LoopPlan,
+                 settings: SimulationSettings, *, measures_force: bool = False):
+        self.plant, self.controller, self.reference, self.disturbances = plant, controller, reference, disturbances
+        self.plan, self.settings, self.measures_force = plan, settings, bool(measures_force)
+        self.continuous = settings.mode == SimulationMode.CONTINUOUS
+        if self.continuous and not isinstance(plant, ModelPlant):
+            raise ValueError("continuous mode integrates the controller with the plant: the model plant only")
+        self.chunk_steps = CHUNK_STEPS
+        self._controller_state = None
+
+    def _measured_force(self, t):
+        return self.disturbances.force(t) if self.measures_force else None
+
+    def _disturbance_at(self, t):
+        return self.disturbances.torque(t), self.disturbances.force(t)
+
+    def prepare(self):
+        zeta, qdot = self.plant.measure()
+        start = _time.perf_counter()  # warm-up: the law kernels compile (or load from the cache) on first use
+        output = self.controller.evaluate(0.0, zeta, qdot, self.reference(0.0), self._measured_force(0.0))
+        signals = tuple((key, int(np.size(value))) for key, value in output.signals.items())
+        return signals, _time.perf_counter() - start
+
+    def _record(self, log: RunLog, t, zeta, qdot, ref, output, tau_disturbance, force):
+        row = log.next_row()
+        error, condition = record_sample(row, log.layout, self.plant.model, t, zeta, qdot, ref, output,
+                                         tau_disturbance, force)
+        self.plant.record(row, log.layout, t)
+        log.commit()
+        check_sample(self.settings, t, self.plant.state(), error, condition)
+
+    def _final(self, log: RunLog):
+        t = self.plan.steps * self.plan.period
+        zeta, qdot = self.plant.measure()
+        ref = self.reference(t)
+        output = self.controller.evaluate(t, zeta, qdot, ref, self._measured_force(t))
+        self._record(log, t, zeta, qdot, ref, output, self.disturbances.torque(t), self.disturbances.force(t))
+
+    def advance(self, begin: int, end: int, log: RunLog) -> None:
+        if self.continuous:
+            return self._advance_continuous(begin, end, log)
+        plan, controller, reference = self.plan, self.controller, self.reference
+        period, dt, disturbances = plan.period, plan.dt, self.disturbances
+        for k in range(begin, end):
+            if k == plan.steps:
+                return self._final(log)
+            t = k * period
+            zeta, qdot = self.plant.measure()
+            ref = reference(t)
+            output = controller.compute(t, zeta, qdot, ref, period, self._measured_force(t))
+            tau = np.asarray(output.tau, dtype=float)
+            if not np.all(np.isfinite(tau)):
+                raise SimulationDiverged(t, "non-finite torque from the controller")
+            if k % plan.log_every == 0:
+                self._record(log, t, zeta, qdot, ref, output, disturbances.torque(t + 0.5 * dt),
+                             disturbances.force(t + 0.5 * dt))
+            else:
+                check_sample(self.settings, t, self.plant.state(),
+                             pose_error(self.plant.model.pose(zeta), ref.pose), None)
+            self.plant.advance(tau, t, period, plan.substeps, self._disturbance_at)
+
+    def _advance_continuous(self, begin: int, end: int, log: RunLog) -> None:
+        plan, controller, reference, disturbances, plant = (self.plan, self.controller, self.reference,
+                                                            self.disturbances, self.plant)
+        period, dt = plan.period, plan.dt
+        n_zeta, n_plant = plant.model.n_zeta, plant.model.n_zeta + plant.model.n_q
+        if self._controller_state is None:
+            self._controller_state = controller.get_state()
+        for k in range(begin, end):
+            if k == plan.steps:
+                return self._final(log)
+            t = k * period
+            ref = reference(t)
+            state = plant.state()
+            if k % plan.log_every == 0:
+                output = controller.evaluate(t, state[:n_zeta], state[n_zeta:], ref, self._measured_force(t))
+                self._record(log, t, state[:n_zeta], state[n_zeta:], ref, output, disturbances.torque(t + 0.5 * dt),
+                             disturbances.force(t + 0.5 * dt))
+            augmented = np.concatenate([state, self._controller_state])
+            for j in range(plan.substeps):
+                t_step = t + j * dt
+                tau_disturbance = disturbances.torque(t_step + 0.5 * dt)
+                force = disturbances.force(t_step + 0.5 * dt)
+                stage_time = [t_step]
+
+                def rate(y, _t=stage_time):
+                    controller.set_state(y[n_plant:])
+                    out = controller.evaluate(_t[0], y[:n_zeta], y[n_zeta:n_plant], reference(_t[0]),
+                                              self._measured_force(_t[0]))
+                    return np.concatenate([plant.rate(y[:n_plant], out.tau + tau_disturbance, force), out.state_rate])
+
+                # RK4 stage times: t, t + dt/2, t + dt/2, t + dt.
+                k1 = rate(augmented)
+                stage_time[0] = t_step + 0.5 * dt
+                k2 = rate(augmented + 0.5 * dt * k1)
+                k3 = rate(augmented + 0.5 * dt * k2)
+                stage_time[0] = t_step + dt
+                k4 = rate(augmented + dt * k3)
+                augmented = augmented + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            plant.set_state(augmented[:n_plant])
+            self._controller_state = augmented[n_plant:]
+            controller.set_state(self._controller_state)
+            if not np.all(np.isfinite(augmented)):
+                raise SimulationDiverged((k + 1) * period, "non-finite state")
+
+    def complete(self, log: RunLog) -> None:
+        pass  # every row is written whole at its sample
+
+    def finish(self, completed: bool) -> None:
+        pass  # the controller advanced its own state
+
+
+def simulate(plant, controller, reference, disturbances: Disturbances, settings: SimulationSettings, *,
+             zeta0: np.ndarray, qdot0: np.ndarray, controller_measures_force: bool = False, progress=None,
+             friction: float = 0.8, stop_on_violation: bool = False) -> Result:
+    """Run the closed loop from (ζ0, q̇0) for ``settings.duration_s`` with the Python loop and return the Result.
+
+    Parameters
+    ----------
+    plant : the true model (a :class:`~momaslope.model.SlopeModel`; forward dynamics, eq. 7), or a
+        :class:`~momaslope.sim.plants.Plant`.
+    controller : any :class:`~momaslope.control.protocol.Controller`.
+    reference : t ↦ Reference (x_d, ẋ_d, ẍ_d).
+    disturbances : τ_dist(t) added to τ, F_ext(t) on the end-effector.
+    controller_measures_force : pass F_ext(t) to the controller (it applies −JᵀF only if so configured).
+    progress : called with the simulated time after each chunk of control periods.
+    friction, stop_on_violation : the ground's μ for the contact columns; end the run at a contact violation.
+    """
+    if not hasattr(plant, "advance"):
+        plant = ModelPlant(plant, method=settings.method, friction=friction)
+    plant.reset(zeta0, qdot0)
+    plan = LoopPlan.from_settings(settings)
+    stepper = PythonStepper(plant, controller, reference, disturbances, plan, settings,
+                            measures_force=controller_measures_force)
+    return run_loop(stepper, plant, plan, settings, stop_on_violation=stop_on_violation, progress=progress)
