@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -21,8 +20,7 @@ def model(robot):
 
 @pytest.fixture(scope="module")
 def samples(model):
-    trajectory = TaskTrajectory.from_parameters(model, dataclasses.replace(paper_trajectory_parameters(),
-                                                                           duration_s=2.0))
+    trajectory = TaskTrajectory.from_parameters(model, paper_trajectory_parameters().with_(duration_s=2.0))
     return trajectory.sample(np.linspace(0.0, 2.0, 41))
 
 

@@ -14,7 +14,7 @@ from momaslope.sim.trajectory import TaskTrajectory, paper_trajectory_parameters
 
 @pytest.fixture(scope="module")
 def trajectory(robot):
-    parameters = dataclasses.replace(paper_trajectory_parameters(), duration_s=3.0)
+    parameters = paper_trajectory_parameters().with_(duration_s=3.0)
     return TaskTrajectory.from_parameters(SlopeModel(robot, 30.0), parameters)
 
 

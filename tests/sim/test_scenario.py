@@ -31,7 +31,7 @@ def test_builtin_paper_scenario_holds_the_papers_numbers():
     ("slope_deg=75", "slope_deg", "less than 60"),
     ("slope_deg=-1", "slope_deg", "greater than or equal to 0"),
     ("duration_s=0", "duration_s", "greater than 0"),
-    ("controller.name=banana", "controller.name", "'anfc', 'pid', 'computed-torque' or 'sliding-mode'"),
+    ("controller.name=banana", "controller.name", "'anfc', 'pid', 'computed-torque', 'sliding-mode' or 'plugin'"),
     ("controller.kp=-3", "controller.kp", "greater than 0"),
     ("controller.anfc.n_rules=0", "controller.anfc.n_rules", "greater than or equal to 1"),
     ("controller.anfc.inputs=['zeta','zeta']", "controller.anfc.inputs", "must not repeat"),

@@ -32,7 +32,7 @@ def simple_parameters(**changes) -> TrajectoryParameters:
         joint_amplitude_deg=(15.0, 10.0, 20.0, 30.0), joint_frequency_hz=(0.3, 0.2, 0.25, 0.1),
         joint_phase_deg=(0.0, 45.0, 90.0, 270.0),
         joint_envelope_knots_s=(0.0, 1.2), joint_envelope=(0.0, 1.0))
-    return dataclasses.replace(base, **changes)
+    return base.with_(**changes)
 
 
 # ------------------------------------------------------------------------------------------ profiles
@@ -69,13 +69,13 @@ def test_smooth_profile_rejects_impossible_shapes(times, values, match):
 # ---------------------------------------------------------------------------------------- parameters
 @pytest.mark.parametrize("changes, match", [
     ({"joint_amplitude_deg": (1.0, 2.0)}, "joint_amplitude_deg must hold 4 numbers"),
-    ({"initial_position_m": (0.0,)}, "initial_position_m must hold 2"),
-    ({"duration_s": 0.0}, "duration_s must be > 0"),
+    ({"initial_position_m": (0.0,)}, r"initial_position_m\n.*at least 2 items"),
+    ({"duration_s": 0.0}, r"duration_s\n.*greater than 0"),
     ({"speed_knots_s": (0.0, 2.0, 1.0, 3.0)}, "speed_mps knot times must increase strictly"),
     ({"yaw_rate_deg_s": (0.0, 1.0)}, "yaw_rate_deg_s: 3 knot times but 2 values"),
-    ({"initial_heading_deg": "north"}, "initial_heading_deg must be a number"),
-    ({"joint_envelope": (0.0, np.inf)}, "joint_envelope must hold finite"),
-    ({"duration_s": float("nan")}, "duration_s must be a finite number"),
+    ({"initial_heading_deg": "north"}, r"initial_heading_deg\n.*valid number"),
+    ({"joint_envelope": (0.0, np.inf)}, r"joint_envelope.1\n.*finite number"),
+    ({"duration_s": float("nan")}, r"duration_s\n.*finite number"),
 ])
 def test_parameters_reject_impossible_shapes(changes, match):
     with pytest.raises(ValueError, match=match):
@@ -84,14 +84,14 @@ def test_parameters_reject_impossible_shapes(changes, match):
 
 def test_parameters_round_trip_through_a_plain_dict():
     parameters = paper_trajectory_parameters()
-    data = parameters.to_dict()
+    data = parameters.model_dump()
     assert isinstance(data["speed_mps"], list) and isinstance(data["duration_s"], float)
-    assert TrajectoryParameters.from_dict(data) == parameters
-    with pytest.raises(ValueError, match="unknown trajectory field.*speed_ms"):
-        TrajectoryParameters.from_dict({**data, "speed_ms": [0.0]})
+    assert TrajectoryParameters.model_validate(data) == parameters
+    with pytest.raises(ValueError, match=r"speed_ms\n.*Extra inputs are not permitted"):
+        TrajectoryParameters.model_validate({**data, "speed_ms": [0.0]})
     data.pop("duration_s")
-    with pytest.raises(ValueError, match="missing trajectory field.*duration_s"):
-        TrajectoryParameters.from_dict(data)
+    with pytest.raises(ValueError, match=r"duration_s\n.*required"):
+        TrajectoryParameters.model_validate(data)
 
 
 def test_joint_count_must_match_the_arm(model30):

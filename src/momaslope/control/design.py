@@ -11,13 +11,15 @@ how the trajectory was made.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .law import CHI_BLOCK_CODES, TASK_X_GAMMA_DDOT, TASK_X_GAMMA_DOT, assemble_chi
 from .nfs import NeuralFuzzySystem
 
-__all__ = ["reference_chi", "reference_g", "chi_range", "evenly_spaced_system", "experience_system"]
+__all__ = ["reference_chi", "reference_g", "chi_range", "evenly_spaced_system", "experience_system",
+           "NFSDesignInputs", "design_nfs"]
 
 
 def reference_chi(model, zeta, qdot, pose, velocity, acceleration, inputs, rows) -> np.ndarray:
@@ -101,3 +103,40 @@ def experience_system(chi_rules: np.ndarray, chi_fit: np.ndarray, g_fit: np.ndar
     regular = firing.T @ firing + ridge * np.eye(n_rules)
     nfs.weights = np.linalg.solve(regular, firing.T @ g_fit).T
     return nfs
+
+
+@dataclass(frozen=True, eq=False)
+class NFSDesignInputs:
+    """The NFS's design, resolved by the build step into plain arrays (section 3 of Liu & Li).
+
+    ``initialization``: ``"evenly-spaced"`` (eq. 14, no a-priori knowledge: [χ̲, χ̄] from ``chi_dense`` widened by
+    ``margin``, weights evenly in [``g_lower``, ``g_upper``] (m,)); ``"experience"`` (rule centres ``chi_rules``
+    (N_r, N_i) on the reference, weights fitted to ``g_dense`` (N, m) of a nominal model at ``chi_dense``
+    (N, N_i)); ``"reference"`` (the centres and widths of ``experience``, weights 0). ``n_task`` outputs.
+    """
+
+    initialization: str
+    n_rules: int
+    n_task: int
+    chi_dense: np.ndarray
+    chi_rules: np.ndarray | None = None
+    g_dense: np.ndarray | None = None
+    g_lower: np.ndarray | None = None
+    g_upper: np.ndarray | None = None
+    margin: float = 0.1
+    sigma_floor: float = 1e-6
+    min_span: float = 1e-3
+    width_scale: float = 3.0
+
+
+def design_nfs(inputs: NFSDesignInputs) -> NeuralFuzzySystem:
+    """The ANFC's initial NFS from its :class:`NFSDesignInputs` (:func:`evenly_spaced_system` or
+    :func:`experience_system`)."""
+    if inputs.initialization == "evenly-spaced":
+        return evenly_spaced_system(inputs.chi_dense, inputs.g_lower, inputs.g_upper, inputs.n_rules,
+                                    margin=inputs.margin, sigma_floor=inputs.sigma_floor, min_span=inputs.min_span)
+    if inputs.initialization == "reference":
+        return experience_system(inputs.chi_rules, inputs.chi_dense, None, width_scale=inputs.width_scale,
+                                 sigma_floor=inputs.sigma_floor, min_span=inputs.min_span, n_outputs=inputs.n_task)
+    return experience_system(inputs.chi_rules, inputs.chi_dense, inputs.g_dense, width_scale=inputs.width_scale,
+                             sigma_floor=inputs.sigma_floor, min_span=inputs.min_span)

@@ -10,7 +10,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RigidBody", "Wheels", "Platform", "DHLink", "Arm", "RobotDescription"]
+__all__ = ["RigidBody", "Wheels", "Platform", "DHLink", "Arm", "RobotDescription", "inertia_problem"]
+
+
+def inertia_problem(inertia, *, semidefinite: bool = False) -> str | None:
+    """What is physically wrong with a 3×3 inertia about a body's COM (kg·m²), or None: it must be symmetric,
+    positive definite (``semidefinite``: positive semi-definite, as a massless URDF link may be) and its
+    principal moments must satisfy the triangle inequality I1 + I2 ≥ I3. The one check of robot files, DH
+    and URDF alike."""
+    inertia = np.asarray(inertia, dtype=float)
+    scale = max(float(np.abs(inertia).max()), 1e-300)
+    if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-9 * scale):
+        return "inertia must be a symmetric 3×3 matrix"
+    moments = np.linalg.eigvalsh(inertia)
+    if semidefinite and moments[0] < -1e-9 * scale:
+        return f"inertia must be positive semi-definite (principal moments {moments.tolist()})"
+    if not semidefinite and moments[0] <= 0:
+        return f"inertia must be positive definite (principal moments {moments.tolist()})"
+    if moments[0] + moments[1] < moments[2] - 1e-9 * scale:
+        return f"inertia violates the triangle inequality I1 + I2 >= I3 (principal moments {moments.tolist()})"
+    return None
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .._validation import first_error, read_toml_document
 from ..errors import RobotFileError
-from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
+from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels, inertia_problem
 from .urdf import load_urdf_arm
 
 __all__ = ["load_robot", "builtin_robots", "robot_from_dict"]
@@ -45,16 +45,9 @@ class _Strict(BaseModel):
 
 
 def _check_inertia(matrix: list[list[float]]) -> list[list[float]]:
-    inertia = np.asarray(matrix, dtype=float)
-    scale = max(np.abs(inertia).max(), 1e-300)
-    if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-9 * scale):
-        raise ValueError("inertia must be a symmetric 3×3 matrix")
-    moments = np.linalg.eigvalsh(inertia)
-    if moments[0] <= 0:
-        raise ValueError(f"inertia must be positive definite (principal moments {moments.tolist()})")
-    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
-        raise ValueError(f"inertia violates the triangle inequality I1 + I2 >= I3 "
-                         f"(principal moments {moments.tolist()})")
+    problem = inertia_problem(matrix)
+    if problem is not None:
+        raise ValueError(problem)
     return matrix
 
 

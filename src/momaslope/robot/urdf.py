@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotFileError
-from .description import RigidBody
+from .description import RigidBody, inertia_problem
 
 __all__ = ["ChainJoint", "UrdfArm", "UrdfMesh", "UrdfMeshWarning", "load_urdf_arm", "example_robot_data_dir",
            "resolve_urdf_path", "rpy_matrix"]
@@ -176,14 +176,9 @@ def _check_inertial(link: ET.Element, where: str) -> None:
                        [values["ixz"], values["iyz"], values["izz"]]])
     if not np.all(np.isfinite(matrix)):
         raise RobotFileError(f"{where} <inertial><inertia>: values must be finite")
-    moments = np.linalg.eigvalsh(matrix)
-    scale = max(float(np.abs(moments).max()), 1e-300)
-    if moments[0] < -1e-9 * scale:
-        raise RobotFileError(f"{where} <inertial><inertia>: not positive semi-definite "
-                             f"(principal moments {moments.tolist()})")
-    if moments[0] + moments[1] < moments[2] - 1e-9 * scale:
-        raise RobotFileError(f"{where} <inertial><inertia>: violates the triangle inequality I1 + I2 >= I3 "
-                             f"(principal moments {moments.tolist()})")
+    problem = inertia_problem(matrix, semidefinite=True)
+    if problem is not None:
+        raise RobotFileError(f"{where} <inertial><inertia>: {problem}")
 
 
 # ---------------------------------------------------------------------------------------------- loading

@@ -14,24 +14,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control import design
-from ..control.anfc import ANFC
-from ..control.protocol import Controller
-from ..control.baselines import ComputedTorque, SlidingMode, TaskSpacePID
-from ..control.nfs import NeuralFuzzySystem
 from ..control.null_space import NullSpaceController, NullSpaceObjective
+from ..control.protocol import Controller
+from ..control.registry import CONTROLLERS, PLUGIN, ControllerSetup, build_controller
 from ..errors import ScenarioError
 from ..model import SlopeModel
 from ..robot import RobotDescription, load_robot, scaled_robot, with_payload
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .reference import SampledReference
 from .engine import EngineChoice, choose_engine
+from .plugins import plugin_controller
 from .resources import check_resources
 from .task_rows import pick_rows, resolve_task_rows, sampling_limit_s
 from .scenario import Scenario
 from .result import IntegrationMethod, SimulationMode, SimulationSettings
 from .trajectory import TaskTrajectory
 
-__all__ = ["RunSetup", "build_run", "build_neural_fuzzy_system", "SamplingWarning"]
+__all__ = ["RunSetup", "build_run", "nfs_design_inputs", "SamplingWarning"]
 
 
 class SamplingWarning(UserWarning):
@@ -56,19 +55,22 @@ class RunSetup:
     engine: EngineChoice
 
 
-def _gain(value, size: int, name: str) -> np.ndarray:
-    array = np.atleast_1d(np.asarray(value, dtype=float))
+def _per_row(value, rows: np.ndarray, key: str) -> np.ndarray:
+    """A scalar-or-list scenario value as one number per controlled row (m,), picked by the rows if it gives
+    all six task coordinates (:func:`~momaslope.sim.task_rows.pick_rows`), messages naming ``key``."""
+    array = np.atleast_1d(np.asarray(pick_rows(value, rows, key), dtype=float))
     if array.size == 1:
-        return np.full(size, array[0])
-    if array.size != size:
-        raise ScenarioError(f"field '{name}' must be a number or a list of {size} numbers (one per task "
+        return np.full(rows.size, array[0])
+    if array.size != rows.size:
+        raise ScenarioError(f"field '{key}' must be a number or a list of {rows.size} numbers (one per task "
                             f"coordinate), got {array.size}")
     return array
 
 
-def build_neural_fuzzy_system(scenario: Scenario, plant: SlopeModel, trajectory: TaskTrajectory,
-                              rows: np.ndarray) -> NeuralFuzzySystem:
-    """The NFS of the ANFC, initialised as the scenario says (see :mod:`momaslope.control.design`).
+def nfs_design_inputs(scenario: Scenario, plant: SlopeModel, trajectory: TaskTrajectory,
+                      rows: np.ndarray) -> design.NFSDesignInputs:
+    """The ANFC's NFS design as the scenario says (:class:`~momaslope.control.design.NFSDesignInputs`): χ along the
+    reference, and the g of a nominal model or the bounds [g̲, ḡ].
 
     ``evenly-spaced`` — eq. (14), no a-priori knowledge: [χ̲, χ̄] is the range of χ along the reference
     widened by ``chi_margin`` of its span on each side (at least 1e-3 wide), [g̲, ḡ] from the scenario.
@@ -84,6 +86,7 @@ def build_neural_fuzzy_system(scenario: Scenario, plant: SlopeModel, trajectory:
     """
     options = scenario.controller.anfc
     n_rules, n_task = options.n_rules, rows.size
+    common = dict(n_rules=n_rules, n_task=n_task, sigma_floor=options.sigma_floor, min_span=options.chi_min_span)
 
     def chi_at(times):
         samples = trajectory.sample(times)
@@ -93,49 +96,41 @@ def build_neural_fuzzy_system(scenario: Scenario, plant: SlopeModel, trajectory:
     duration = scenario.duration_s
     dense, chi_dense = chi_at(np.linspace(0.0, duration, max(4 * n_rules, 400)))
     if options.initialization == "evenly-spaced":
-        g_lower = _gain(pick_rows(options.g_lower, rows, "controller.anfc.g_lower"), n_task, "controller.anfc.g_lower")
-        g_upper = _gain(pick_rows(options.g_upper, rows, "controller.anfc.g_upper"), n_task, "controller.anfc.g_upper")
+        g_lower = _per_row(options.g_lower, rows, "controller.anfc.g_lower")
+        g_upper = _per_row(options.g_upper, rows, "controller.anfc.g_upper")
         if np.any(g_upper < g_lower):
             raise ScenarioError("field 'controller.anfc.g_upper' must be >= controller.anfc.g_lower")
-        return design.evenly_spaced_system(chi_dense, g_lower, g_upper, n_rules, margin=options.chi_margin,
-                                           sigma_floor=options.sigma_floor, min_span=options.chi_min_span)
+        return design.NFSDesignInputs("evenly-spaced", chi_dense=chi_dense, g_lower=g_lower, g_upper=g_upper,
+                                      margin=options.chi_margin, **common)
     _, chi_rules = chi_at((np.arange(n_rules) + 0.5) * duration / n_rules)
     if options.initialization == "reference":
-        return design.experience_system(chi_rules, chi_dense, None, width_scale=options.width_scale,
-                                        sigma_floor=options.sigma_floor, min_span=options.chi_min_span,
-                                        n_outputs=n_task)
+        return design.NFSDesignInputs("reference", chi_dense=chi_dense, chi_rules=chi_rules,
+                                      width_scale=options.width_scale, **common)
     nominal = plant if options.nominal_mass_scale == 1.0 else SlopeModel(
         scaled_robot(plant.robot, options.nominal_mass_scale), plant.slope_deg)
     g_dense = design.reference_g(nominal, dense.zeta, dense.qdot, dense.velocity, dense.acceleration, rows)
-    return design.experience_system(chi_rules, chi_dense, g_dense, width_scale=options.width_scale,
-                                    sigma_floor=options.sigma_floor, min_span=options.chi_min_span)
+    return design.NFSDesignInputs("experience", chi_dense=chi_dense, chi_rules=chi_rules, g_dense=g_dense,
+                                  width_scale=options.width_scale, **common)
 
 
-def _controller(scenario: Scenario, model: SlopeModel, trajectory: TaskTrajectory, rows) -> Controller:
-    """The scenario's controller on ``model``: the plant, or the plant without an unknown payload (same
-    kinematics; computed torque and the ANFC's nominal prior use its dynamics)."""
+def _controller(scenario: Scenario, model: SlopeModel, robot: RobotDescription, trajectory: TaskTrajectory,
+                rows: np.ndarray) -> Controller:
+    """The scenario's controller (the registry's, or a plugin's) on ``model``: the plant, or the plant without an
+    unknown payload (same kinematics; computed torque and the ANFC's nominal prior use its dynamics), built from
+    one :class:`~momaslope.control.registry.ControllerSetup` of resolved values."""
     options = scenario.controller
-    # per-row gains given for all six task coordinates are picked by the controlled rows (messages name
-    # the scenario's keys)
-    kp, lam, ki, k_eps, layer = (pick_rows(value, rows, f"controller.{key}") for key, value in (
-        ("kp", options.kp), ("lambda", options.lambda_), ("ki", options.ki), ("k_epsilon", options.k_epsilon),
-        ("boundary_layer", options.boundary_layer)))
-    shared = dict(k_p=kp, lam=lam, measured_force=options.measured_force,
-                  task_indices=None if options.task_indices is None else rows)
+    gains = {name: _per_row(value, rows, f"controller.{key}") for name, key, value in (
+        ("k_p", "kp", options.kp), ("k_i", "ki", options.ki), ("lam", "lambda", options.lambda_),
+        ("k_eps", "k_epsilon", options.k_epsilon), ("boundary_layer", "boundary_layer", options.boundary_layer))}
+    entry = CONTROLLERS[options.name]
+    setup = ControllerSetup(plant=model, robot=robot, rows=rows, **gains, measured_force=options.measured_force,
+                            task_indices=None if options.task_indices is None else rows, options=options,
+                            nfs=nfs_design_inputs(scenario, model, trajectory, rows) if entry.uses_nfs else None,
+                            update_every=scenario.nfs_update_every, reference=trajectory, scenario=scenario)
+    if entry.name == PLUGIN:
+        return plugin_controller(options.plugin, setup)
     try:
-        if options.name == "anfc":
-            nfs = build_neural_fuzzy_system(scenario, model, trajectory, rows)
-            return ANFC(model, nfs=nfs, k_i=ki, k_eps=k_eps,
-                        boundary_layer=layer, gamma_w=options.anfc.gamma_w,
-                        gamma_center=options.anfc.gamma_center, gamma_sigma=options.anfc.gamma_sigma,
-                        inputs=tuple(options.anfc.inputs), update_every=scenario.nfs_update_every, **shared)
-        if options.name == "pid":
-            return TaskSpacePID(model, k_i=ki, k_eps=k_eps, boundary_layer=layer, **shared)
-        if options.name == "computed-torque":
-            return ComputedTorque(model, mass_scale=options.computed_torque.mass_scale, k_i=ki,
-                                  k_eps=k_eps, boundary_layer=layer, **shared)
-        return SlidingMode(model, k_s=options.sliding_mode.switching_gain,
-                           boundary_layer=options.sliding_mode.boundary_layer, **shared)
+        return build_controller(options.name, setup)
     except ValueError as exc:
         if isinstance(exc, ScenarioError):
             raise
@@ -147,6 +142,9 @@ def _check_null_space(scenario: Scenario, model: SlopeModel) -> None:
     options = scenario.controller.null_space
     if not options.enabled:
         return
+    if scenario.controller.name == PLUGIN:
+        raise ScenarioError("field 'controller.null_space.enabled' adds the self-motion to a builtin task-space "
+                            "controller; with controller.name = \"plugin\" the plugin's factory adds its own")
     if model.n_q <= 6:
         raise ScenarioError(f"field 'controller.null_space.enabled' needs a redundant arm (n + 2 > 6); robot "
                             f"'{model.robot.name}' has n = {model.n_joints} joints")
@@ -213,7 +211,7 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
                           f"sampling limit 2/λ_max(M̄⁻¹K_P) = {limit:.3g} s of controller.kp on this robot along the "
                           f"reference: the sampled loop is likely to diverge", SamplingWarning, stacklevel=2)
     if controller is None:
-        controller = _controller(scenario, controller_model, trajectory, rows)
+        controller = _controller(scenario, controller_model, robot, trajectory, rows)
         controller = _with_null_space(scenario, controller, controller_model, trajectory)
     elif not isinstance(controller, Controller):
         raise ScenarioError(f"controller {controller!r} does not follow the Controller protocol (name, reset, "

@@ -21,13 +21,15 @@ from .._validation import first_error, read_toml_document
 from ..control.law import CHI_BLOCKS
 from ..control.anfc import DEFAULT_INPUTS
 from ..errors import ScenarioError
-from .trajectory import TrajectoryParameters
+from ..control.registry import PLUGIN, controller_names
+from .trajectory import TrajectoryParameters, TrajectoryTable
 
 __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
            "apply_overrides", "parse_value", "as_scenario", "CONTROLLER_NAMES"]
 
 _DATA = "momaslope.sim.data"
-CONTROLLER_NAMES = ("anfc", "pid", "computed-torque", "sliding-mode")
+#: The controllers a scenario can name (the registry's: :mod:`momaslope.control.registry`).
+CONTROLLER_NAMES = controller_names()
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -38,28 +40,6 @@ NonNegativeGain = Union[NonNegative, Annotated[list[NonNegative], Field(min_leng
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
-
-
-class TrajectorySchema(_Strict):
-    """``[trajectory]``: the wheel/joint reference motion (see :class:`~momaslope.sim.trajectory.TrajectoryParameters`).
-
-    Its duration is the scenario's ``duration_s``.
-    """
-
-    initial_position_m: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [0.0, 0.0]
-    initial_heading_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)] = 0.0
-    initial_joints_deg: Annotated[list[Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]],
-                                  Field(min_length=1)]
-    speed_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
-    speed_mps: Annotated[list[Annotated[float, Field(ge=-2, le=2, allow_inf_nan=False)]], Field(min_length=1)]
-    yaw_rate_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
-    yaw_rate_deg_s: Annotated[list[Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)]],
-                              Field(min_length=1)]
-    joint_amplitude_deg: list[Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)]]
-    joint_frequency_hz: list[Annotated[float, Field(ge=0, le=5, allow_inf_nan=False)]]
-    joint_phase_deg: list[Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]]
-    joint_envelope_knots_s: Annotated[list[NonNegative], Field(min_length=1)]
-    joint_envelope: Annotated[list[Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]], Field(min_length=1)]
 
 
 class AnfcSchema(_Strict):
@@ -126,7 +106,11 @@ class NullSpaceSchema(_Strict):
 class ControllerSchema(_Strict):
     """``[controller]``: which controller, and the gains shared by the ANFC and the baselines (eqs. 11, 17)."""
 
-    name: Literal["anfc", "pid", "computed-torque", "sliding-mode"] = "anfc"
+    # a name of the controller registry (momaslope.control.registry); "plugin": a controller of your own
+    name: Literal.__getitem__(controller_names()) = "anfc"
+    # read with name = "plugin": "FILE.py:FACTORY" (a path relative to the scenario file) or "module:factory";
+    # FACTORY(setup) returns the controller (momaslope.sim.plugins)
+    plugin: Union[Annotated[str, Field(min_length=3)], None] = Field(default=None, validate_default=True)
     kp: Gain = 100.0
     ki: NonNegativeGain = 10.0
     lambda_: Gain = Field(default=2.0, alias="lambda")
@@ -140,6 +124,13 @@ class ControllerSchema(_Strict):
     computed_torque: ComputedTorqueSchema = ComputedTorqueSchema()
     sliding_mode: SlidingModeSchema = SlidingModeSchema()
     null_space: NullSpaceSchema = NullSpaceSchema()
+
+    @field_validator("plugin")
+    @classmethod
+    def _plugin_named(cls, value, info):
+        if info.data.get("name") == PLUGIN and value is None:
+            raise ValueError('is required with controller.name = "plugin": "FILE.py:FACTORY" or "module:factory"')
+        return value  # (kept with other names: compare and sweep vary controller.name over one scenario)
 
 
 class NoiseSchema(_Strict):
@@ -241,7 +232,7 @@ class Scenario(_Strict):
     slope_deg: Annotated[float, Field(ge=0, lt=60, allow_inf_nan=False)] = 30.0
     duration_s: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = 12.0
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
-    trajectory: TrajectorySchema
+    trajectory: TrajectoryTable
     controller: ControllerSchema = ControllerSchema()
     disturbances: DisturbancesSchema = DisturbancesSchema()
     integration: IntegrationSchema = IntegrationSchema()
@@ -337,16 +328,6 @@ def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
     except ValidationError as exc:
         # In a union (scalar-or-list) the first error is the scalar branch's, which says the range.
         raise ScenarioError(f"scenario {source}: {first_error(exc, Scenario)}") from None
-    trajectory = scenario.trajectory
-    n_joints = len(trajectory.initial_joints_deg)
-    for name in ("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg"):
-        if len(getattr(trajectory, name)) != n_joints:
-            raise ScenarioError(f"scenario {source}: field 'trajectory.{name}' must hold {n_joints} numbers "
-                                f"(one per joint of trajectory.initial_joints_deg), got {len(getattr(trajectory, name))}")
-    try:
-        scenario.trajectory_parameters()
-    except ValueError as exc:
-        raise ScenarioError(f"scenario {source}: field 'trajectory': {exc}") from None
     return scenario
 
 
@@ -421,7 +402,8 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
 
     A file may start from another scenario with ``base = "paper"`` (a builtin name, or a path relative
     to the file): its tables are deep-merged over the base's, key by key. A relative ``robot = "x.toml"``
-    is a path relative to the scenario file.
+    and a relative ``controller.plugin = "x.py:factory"`` are paths relative to the scenario file (to the
+    working folder for a builtin scenario), made absolute in the resolved scenario.
 
     Raises
     ------
@@ -431,11 +413,18 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
     data, source = _read_document(name_or_path)
     if overrides:
         data = apply_overrides(data, overrides)
+    folder = Path.cwd() if source.startswith("builtin:") else Path(source).parent
     robot = data.get("robot")
     if isinstance(robot, str) and robot.endswith(".toml") and not source.startswith("builtin:"):
         path = Path(robot)
         if not path.is_absolute():  # a robot file next to the scenario file
-            data["robot"] = str((Path(source).parent / path).resolve())
+            data["robot"] = str((folder / path).resolve())
+    controller = data.get("controller")
+    plugin = controller.get("plugin") if isinstance(controller, dict) else None
+    if isinstance(plugin, str):
+        where, separator, factory = plugin.rpartition(":")
+        if separator and where.endswith(".py") and not Path(where).is_absolute():  # next to the scenario file
+            controller["plugin"] = f"{(folder / where).resolve()}:{factory}"
     return scenario_from_dict(data, source=source)
 
 

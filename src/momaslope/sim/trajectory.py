@@ -24,19 +24,19 @@ quadrature per new t); :meth:`TaskTrajectory.sample` evaluates many times at onc
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..reference import Reference
-from .profiles import SmoothProfile, finite_number, finite_numbers
+from .profiles import SmoothProfile
 from ..model.compiled import CompiledModel
 from ..model.slope_model import SlopeModel
 
-__all__ = ["SmoothProfile", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory", "TrajectorySamples",
+__all__ = ["SmoothProfile", "TrajectoryTable", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory", "TrajectorySamples",
            "paper_trajectory_parameters"]
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
@@ -47,13 +47,20 @@ OVERRUN_S = 1.0
 
 
 # ---------------------------------------------------------------------------------------- parameters
-@dataclass(frozen=True)
-class TrajectoryParameters:
-    """A reference motion of the wheels and joints, as plain numbers (the ``[trajectory]`` scenario table).
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+_NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+def _bounded(low: float, high: float):
+    return Annotated[float, Field(ge=low, le=high, allow_inf_nan=False)]
+
+
+class TrajectoryTable(BaseModel):
+    """A reference motion of the wheels and joints: the ``[trajectory]`` table of a scenario (its length is the
+    scenario's ``duration_s``). This is the one definition of these fields, their ranges and their rules.
 
     Attributes
     ----------
-    duration_s : length of the run (s), > 0.
     initial_position_m : (x_m0, y_m0), the axle midpoint O_m in the slope frame S (m); +X_S is uphill.
     initial_heading_deg : φ_m0 (deg), measured in the slope plane from +X_S (0 = facing uphill).
     initial_joints_deg : (n,) q_i0, the arm's joint angles at t = 0 (deg); the wheel angles start at 0.
@@ -67,81 +74,72 @@ class TrajectoryParameters:
         :class:`SmoothProfile`, typically ramping 0 → 1 (and back to 0 to stop).
 
     Every profile whose first value is 0 starts from rest (q̇ = q̈ = 0 at t = 0); one whose last value is 0
-    before ``duration_s`` ends at rest. Ranges (speeds, rates, amplitudes) are checked by the scenario
-    loader; the constructor only rejects impossible shapes.
+    before the end ends at rest. Tuples are accepted where lists are.
 
     Raises
     ------
-    ValueError
-        Naming the field, if a list has the wrong length, a number is not finite, knot times do not increase
-        strictly, or ``duration_s`` ≤ 0.
+    pydantic.ValidationError
+        (a ValueError) naming the field, if a list has the wrong length, a number is out of range or not
+        finite, or knot times do not increase strictly.
     """
 
-    duration_s: float
-    initial_position_m: tuple[float, ...]
-    initial_heading_deg: float
-    initial_joints_deg: tuple[float, ...]
-    speed_knots_s: tuple[float, ...]
-    speed_mps: tuple[float, ...]
-    yaw_rate_knots_s: tuple[float, ...]
-    yaw_rate_deg_s: tuple[float, ...]
-    joint_amplitude_deg: tuple[float, ...]
-    joint_frequency_hz: tuple[float, ...]
-    joint_phase_deg: tuple[float, ...]
-    joint_envelope_knots_s: tuple[float, ...]
-    joint_envelope: tuple[float, ...]
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
-    def __post_init__(self):
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if field.type == "float":
-                converted = finite_number(value, field.name)
-            else:
-                converted = finite_numbers(value, field.name)
-            object.__setattr__(self, field.name, converted)
-        if self.duration_s <= 0.0:
-            raise ValueError(f"duration_s must be > 0, got {self.duration_s!r}")
-        if len(self.initial_position_m) != 2:
-            raise ValueError(f"initial_position_m must hold 2 numbers (x_m, y_m), "
-                             f"got {len(self.initial_position_m)}")
-        n = len(self.initial_joints_deg)
-        if n == 0:
-            raise ValueError("initial_joints_deg must hold one angle per arm joint, got none")
-        for name in ("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg"):
-            if len(getattr(self, name)) != n:
-                raise ValueError(f"{name} must hold {n} numbers (one per arm joint, as initial_joints_deg), "
-                                 f"got {len(getattr(self, name))}")
-        for knots, values in (("speed_knots_s", "speed_mps"), ("yaw_rate_knots_s", "yaw_rate_deg_s"),
-                              ("joint_envelope_knots_s", "joint_envelope")):
-            SmoothProfile(getattr(self, knots), getattr(self, values), name=values)
+    initial_position_m: Annotated[list[_Finite], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    initial_heading_deg: _bounded(-180, 180) = 0.0
+    initial_joints_deg: Annotated[list[_bounded(-360, 360)], Field(min_length=1)]
+    speed_knots_s: Annotated[list[_NonNegative], Field(min_length=1)]
+    speed_mps: Annotated[list[_bounded(-2, 2)], Field(min_length=1)]
+    yaw_rate_knots_s: Annotated[list[_NonNegative], Field(min_length=1)]
+    yaw_rate_deg_s: Annotated[list[_bounded(-180, 180)], Field(min_length=1)]
+    joint_amplitude_deg: list[_bounded(0, 180)]
+    joint_frequency_hz: list[_bounded(0, 5)]
+    joint_phase_deg: list[_bounded(-360, 360)]
+    joint_envelope_knots_s: Annotated[list[_NonNegative], Field(min_length=1)]
+    joint_envelope: Annotated[list[_bounded(0, 1)], Field(min_length=1)]
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _tuples_as_lists(cls, value):
+        return list(value) if isinstance(value, tuple) else value
+
+    @field_validator("joint_amplitude_deg", "joint_frequency_hz", "joint_phase_deg")
+    @classmethod
+    def _one_per_joint(cls, value, info):
+        joints = info.data.get("initial_joints_deg")
+        if joints is not None and len(value) != len(joints):
+            raise ValueError(f"{info.field_name} must hold {len(joints)} numbers (one per arm joint, as "
+                             f"initial_joints_deg)")
+        return value
+
+    @field_validator("speed_mps", "yaw_rate_deg_s", "joint_envelope")
+    @classmethod
+    def _profile(cls, value, info):
+        knots = info.data.get(_KNOTS_OF[info.field_name])
+        if knots is not None:
+            SmoothProfile(knots, value, name=info.field_name)
+        return value
 
     @property
     def n_joints(self) -> int:
         """Number of arm joints n."""
         return len(self.initial_joints_deg)
 
-    @classmethod
-    def from_dict(cls, data: Mapping) -> TrajectoryParameters:
-        """Build from a mapping (e.g. a TOML table) with exactly the attribute names as keys.
+    def with_(self, **changes):
+        """A validated copy with some fields changed (as :meth:`momaslope.sim.scenario.Scenario.with_`)."""
+        return type(self).model_validate({**self.model_dump(), **changes})
 
-        Raises
-        ------
-        ValueError
-            Naming unknown or missing keys.
-        """
-        names = [field.name for field in dataclasses.fields(cls)]
-        unknown = sorted(set(data) - set(names))
-        if unknown:
-            raise ValueError(f"unknown trajectory field(s) {', '.join(unknown)}; allowed: {', '.join(names)}")
-        missing = [name for name in names if name not in data]
-        if missing:
-            raise ValueError(f"missing trajectory field(s) {', '.join(missing)}")
-        return cls(**{name: data[name] for name in names})
 
-    def to_dict(self) -> dict:
-        """The parameters as a plain dict of floats and lists (TOML-writable)."""
-        return {name: (list(value) if isinstance(value, tuple) else value)
-                for name, value in dataclasses.asdict(self).items()}
+#: The knot times of each profile's values.
+_KNOTS_OF = {"speed_mps": "speed_knots_s", "yaw_rate_deg_s": "yaw_rate_knots_s",
+             "joint_envelope": "joint_envelope_knots_s"}
+
+
+class TrajectoryParameters(TrajectoryTable):
+    """A reference motion of the wheels and joints with its length: a :class:`TrajectoryTable` and
+    ``duration_s`` (s, > 0), what :class:`TaskTrajectory` is built from (``Scenario.trajectory_parameters()``)."""
+
+    duration_s: Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
 def paper_trajectory_parameters() -> TrajectoryParameters:
