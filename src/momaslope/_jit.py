@@ -24,7 +24,7 @@ Kernels may call functions that allocate (scratch arrays, LAPACK) if those are d
 Both decorators also guard Numba's on-disk cache against stale code. Numba invalidates a cached function
 when its own source file changes, not when a function it calls, defined in another file, does (a cached
 caller keeps the old callee compiled into it: numba PRs #8396, #9563). After a ``git pull`` that changes
-only ``model/compiled/kernels.py`` an editable install would run the compiled loop with the old plant. So
+only ``model/compiled/kinematics.py`` an editable install would run the compiled loop with the old plant. So
 each cache folder holds a stamp of the whole package's sources (path, size and modification time of every
 ``.py`` file); when the stamp differs, that folder's cache files are deleted before anything loads them,
 and the next run recompiles (tens of seconds, as after an install).

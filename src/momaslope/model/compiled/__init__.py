@@ -42,8 +42,11 @@ call.
   of ∂x/∂ζ, column i of J (i < nq), row i of M, row i of S̄ᵀMS̄ (i < nq)); ``system`` (38,) (pose, end-effector
   placement, S(ξ), 3×3 scratch); ``stages`` (6, 2n+7) (RK4 k1..k4, stage state, argument buffer).
 
-Package layout: :mod:`.layout` (the columns of the arrays below), :mod:`.kernels` (the Featherstone kernels),
-:mod:`.flatten` (:class:`CompiledModel`: Pinocchio's chain flattened into those arrays).
+Package layout: :mod:`.layout` (the columns of the arrays below); the Featherstone kernels by idea in
+:mod:`.kinematics` (S(ξ), placements, spatial velocities and accelerations, pose, J, J̇q̇), :mod:`.dynamics`
+(RNEA, CRBA, eq. 7), :mod:`.integration` (RK4 and semi-implicit Euler steps) and :mod:`.task_force`
+(computed torque's eq. 9); :mod:`.flatten` (:class:`CompiledModel`: Pinocchio's chain flattened into those
+arrays).
 
 Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns nothing (a kernel
 without reference counting must not return an array: :mod:`momaslope._jit`), and allocates nothing — except
@@ -63,12 +66,13 @@ ordinary arguments::
 State of the plant: ``state = [ζ (n+5), q̇ (n+2)]`` (2n + 7,). Units SI, angles in rad.
 """
 
+from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
 from .flatten import CompiledModel
-from .kernels import (METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, bias, forward_dynamics, jacobian_dot_times_qdot,
-                      kinematics_at, mass_matrix, plant_rate, plant_step, pose_and_jacobian, rk4_step,
-                      semi_implicit_euler_step, task_space_force)
+from .integration import METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, plant_step, rk4_step, semi_implicit_euler_step
+from .kinematics import jacobian_dot_times_qdot, kinematics_at, pose_and_jacobian
 from .layout import *  # noqa: F401,F403  (the layout constants, for compiled callers)
 from .layout import JOINT_TYPE_CODES, ModelParams, Workspace, make_workspace
+from .task_force import task_space_force
 
 __all__ = ["ModelParams", "Workspace", "CompiledModel", "make_workspace", "JOINT_TYPE_CODES",
            "mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "semi_implicit_euler_step",

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import ModelError
-from .kernels import (bias, forward_dynamics, jacobian_dot_times_qdot, mass_matrix, plant_rate,
-                      pose_and_jacobian, rk4_step, semi_implicit_euler_step)
+from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
+from .integration import rk4_step, semi_implicit_euler_step
+from .kinematics import jacobian_dot_times_qdot, pose_and_jacobian
 from .layout import (C_EE_ROTATION, C_EE_TRANSLATION, C_GRAVITY, C_ROTATION_BASE_SLOPE, C_SIZE, C_TRACK,
                      C_WHEEL_RADIUS, EE_SUPPORT, JD_FIRST_MOMENT, JD_INERTIA, JD_MASS, JD_ROTATION, JD_TRANSLATION,
                      JD_WIDTH, JOINT_TYPE, JOINT_TYPE_CODES, PARENT, ModelParams, Workspace, make_workspace)
