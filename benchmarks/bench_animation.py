@@ -7,7 +7,7 @@ Chromium takes to open the file and screenshot it). Without RUN_DIR (or if it ho
 first run into a temporary folder (about 15 s, not timed here). Measures the wall time of `animate_run`
 (read the CSV, forward kinematics at every frame, write the HTML) at 30 fps, best and median of 5, the file's size and frame count, and the time of
 the MP4 and GIF renderings. With --screenshot, headless Chromium (the browser test's helper,
-tests/analysis/chromium.py) takes the README's picture of the HTML at t = 6 s.
+tests/viz/chromium.py) takes the README's picture of the HTML at t = 6 s.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def main() -> None:
             start = time.perf_counter()
             animate_run(run_dir, plain, fps=30, meshes=False)
             plain_times.append(time.perf_counter() - start)
-        from tests.analysis import chromium
+        from tests.viz import chromium
         opened = {}
         for name, page in (("meshes", html), ("segments", plain)):
             start = time.perf_counter()
@@ -105,7 +105,7 @@ def main() -> None:
     print("\n".join(lines))
     print(f"wrote {path}")
     if args.screenshot:
-        from tests.analysis import chromium
+        from tests.viz import chromium
         Path(args.screenshot).parent.mkdir(parents=True, exist_ok=True)
         final = animate_run(run_dir, scratch / "shot.html", fps=30)
         errors = chromium.console_errors(chromium.screenshot(final, Path(args.screenshot).resolve(),
