@@ -10,7 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Reference"]
+__all__ = ["Reference", "TASK_COORDINATES"]
+
+#: The six task coordinates x = [p_x, p_y, p_z, φ, θ, ψ] of eq. (2), as messages name them (rows 0..5).
+TASK_COORDINATES = ("p_x", "p_y", "p_z", "phi", "theta", "psi")
 
 
 @dataclass(frozen=True, eq=False)

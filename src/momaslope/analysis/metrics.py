@@ -142,7 +142,7 @@ def compute_metrics(result: Result, *, torque_limits: np.ndarray, n_joints: int,
         "limits_exceeded": [name for i, name in enumerate(actuators) if beyond[:, i].any()],
         "time_beyond_limit_fraction": {name: float(beyond[:, i].mean()) if time.size else 0.0
                                        for i, name in enumerate(actuators)},
-        "max_jacobian_condition": float(result.get("jacobian_condition").max()) if time.size else math.nan,
+        "max_jacobian_condition": float(result.get("condition").max()) if time.size else math.nan,
         "wall_time_s": result.wall_time_s,
         "real_time_factor": result.real_time_factor,
         "compile_time_s": result.compile_time_s,

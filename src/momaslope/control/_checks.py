@@ -10,11 +10,11 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from ..reference import TASK_COORDINATES
+
 __all__ = ["real_number", "nonnegative", "diagonal_gain", "control_period", "task_rows", "require_kinematics",
            "TASK_COORDINATES"]
 
-#: Names of the six task coordinates x, in order (eq. 2).
-TASK_COORDINATES = ("p_x", "p_y", "p_z", "phi", "theta", "psi")
 
 
 def real_number(value, name: str) -> float:

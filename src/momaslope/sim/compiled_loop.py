@@ -310,7 +310,7 @@ class CompiledLoopStepper:
         self.complete(log)  # STOP_AT_LOG_SAMPLE: the cause from the completed row, as the Python loop says it
         row, layout = log.data[log.count - 1], log.layout
         error = row[layout.slice("error")]
-        condition = float(row[layout.slice("jacobian_condition")][0])
+        condition = float(row[layout.slice("condition")][0])
         check_sample(self.settings, float(row[layout.slice("time")][0]),
                      row[layout.slice("zeta").start:layout.slice("qdot").stop], error, condition)
         raise SimulationDiverged(t, "numerical failure")

@@ -19,7 +19,7 @@ Blocks, in order (n arm joints, m controlled rows)::
     tau         tau_L, tau_R, tau_1..tau_n                      τ the controller applied (N·m)
     tau_dist    tau_dist_<actuator>                             disturbance torques (N·m)
     f_ext       f_ext_x, f_ext_y, f_ext_z, f_ext_phi, ...       F_ext at the end-effector (N, N·m)
-    jacobian_condition                                          cond(J)
+    condition   jacobian_condition                              cond(J)
     signals     ctrl_<key> or ctrl_<key>_<i>                    the controller's named signals
     mujoco      slip_*, normal_*, friction_*, liftoff_mm, ...   MuJoCo's contact readings (MuJoCo plant only)
     contact     normal_force_*_n, friction_demand_*, zmp_*, ... the model's contact forces and margins
@@ -72,7 +72,7 @@ SIGNAL_PREFIX = "ctrl_"
 
 #: Block names in log order.
 BLOCKS = ("time", "zeta", "qdot", "pose", "pose_d", "velocity", "velocity_d", "error", "error_rate", "tau",
-          "tau_dist", "f_ext", "jacobian_condition", "signals", "mujoco", "contact")
+          "tau_dist", "f_ext", "condition", "signals", "mujoco", "contact")
 
 
 def _joint_names(n_joints: int) -> dict[str, tuple[str, ...]]:
@@ -115,7 +115,7 @@ class LogLayout:
             "error": tuple(f"e_{name}" for name in POSE_NAMES), "error_rate": tuple(f"de_{name}" for name in POSE_NAMES),
             "tau": tuple(f"tau_{name}" for name in joint["actuators"]),
             "tau_dist": tuple(f"tau_dist_{name}" for name in joint["actuators"]),
-            "f_ext": tuple(f"f_ext_{name}" for name in FORCE_NAMES), "jacobian_condition": ("jacobian_condition",),
+            "f_ext": tuple(f"f_ext_{name}" for name in FORCE_NAMES), "condition": ("jacobian_condition",),
             "signals": tuple(name for key, size in self.signals for name in _signal_columns(key, size)),
             "mujoco": MUJOCO_COLUMNS if self.mujoco else (), "contact": CONTACT_COLUMNS if self.contact else ()}
         slices, offset = {}, 0
@@ -170,8 +170,12 @@ class LogLayout:
         return ()
 
     def take(self, columns: Mapping[str, np.ndarray], block: str) -> np.ndarray:
-        """Block ``block`` of a dict of columns (a Result's, or ``timeseries.csv`` read back) as an (N, k) array."""
-        return np.column_stack([np.asarray(columns[name], dtype=float) for name in self._names[block]])
+        """Block ``block`` of a dict of columns (a Result's, or ``timeseries.csv`` read back) as an (N, k) array
+        (N × 0 for a block this layout does not have)."""
+        names = self._names[block]
+        if not names:
+            return np.zeros((len(next(iter(columns.values()), ())), 0))
+        return np.column_stack([np.asarray(columns[name], dtype=float) for name in names])
 
     def take_signal(self, columns: Mapping[str, np.ndarray], key: str) -> np.ndarray:
         """The controller signal ``key`` of a dict of columns as an (N, size) array."""

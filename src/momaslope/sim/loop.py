@@ -161,7 +161,7 @@ def record_sample(row: np.ndarray, layout: LogLayout, model, t: float, zeta: np.
     for block, values in (("time", t), ("zeta", zeta), ("qdot", qdot), ("pose", pose), ("pose_d", ref.pose),
                           ("velocity", velocity), ("velocity_d", ref.velocity), ("error", error),
                           ("error_rate", velocity - ref.velocity), ("tau", output.tau),
-                          ("tau_dist", tau_disturbance), ("f_ext", force), ("jacobian_condition", condition)):
+                          ("tau_dist", tau_disturbance), ("f_ext", force), ("condition", condition)):
         row[layout.slice(block)] = values
     for key, value in output.signals.items():
         where = layout.signal_slice(key)

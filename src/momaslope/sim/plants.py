@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model import SlopeModel
 from .contact_log import contact_rows, first_violation
-from .log_layout import MUJOCO_CONTACTS, MUJOCO_WHEELS, LogLayout, RunLog
+from .log_layout import MUJOCO_CONTACTS, MUJOCO_FRICTION, MUJOCO_NORMAL, MUJOCO_VIOLATION, MUJOCO_WHEELS, LogLayout, RunLog
 from .result import IntegrationMethod
 
 __all__ = ["Plant", "ModelPlant", "MujocoPlant", "PLANTS", "DisturbanceAt"]
@@ -198,9 +198,9 @@ class MujocoPlant:
         from ..mujoco.robot import contact_violation
         names = log.layout.names("mujoco")
         block = log.block("mujoco", start)
-        flags = block[:, names.index("contact_violation")]
-        normal = block[:, [names.index(f"normal_{name}") for name in MUJOCO_CONTACTS]]
-        friction = block[:, [names.index(f"friction_{name}") for name in MUJOCO_CONTACTS]]
+        flags = block[:, names.index(MUJOCO_VIOLATION)]
+        normal = block[:, [names.index(name) for name in MUJOCO_NORMAL]]
+        friction = block[:, [names.index(name) for name in MUJOCO_FRICTION]]
         for index in np.nonzero(flags > 0.0)[0]:
             yield start + int(index), contact_violation(normal[index], friction[index], self.friction)
 

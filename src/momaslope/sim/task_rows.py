@@ -20,11 +20,11 @@ import itertools
 import numpy as np
 
 from ..errors import ScenarioError
+from ..reference import TASK_COORDINATES
 
 __all__ = ["controlled_conditions", "best_task_rows", "resolve_task_rows", "sampling_limit_s", "pick_rows",
-           "TASK_NAMES", "CHECK_SAMPLES"]
+           "CHECK_SAMPLES"]
 
-TASK_NAMES = ("p_x", "p_y", "p_z", "phi", "theta", "psi")
 #: Reference times at which the rows are checked (evenly spaced over the run, both ends included).
 CHECK_SAMPLES = 41
 
@@ -60,7 +60,7 @@ def best_task_rows(plant, trajectory) -> tuple[np.ndarray, float]:
 
 
 def _names(rows) -> str:
-    return "[" + ", ".join(str(int(row)) for row in rows) + "] (" + ", ".join(TASK_NAMES[int(row)] for row in rows) + ")"
+    return "[" + ", ".join(str(int(row)) for row in rows) + "] (" + ", ".join(TASK_COORDINATES[int(row)] for row in rows) + ")"
 
 
 def resolve_task_rows(scenario, plant, trajectory) -> np.ndarray:
