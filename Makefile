@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz bench bench-run clean
+.PHONY: demo test test-fast fuzz bench bench-run clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BIN)/python -m pip install --quiet -e '.[all,test,bench]'
 	$(BIN)/momaslope warm-up
 	touch $(STAMP)
 
@@ -19,6 +19,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
+
+# Everything but the tests marked slow (compilation in a subprocess, clusters, browsers, signals, long runs).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q -m "not slow"
 
 # Many more generated bad inputs than CI runs (FUZZ_EXAMPLES per property test; README "Bad input, limits, interruptions").
 FUZZ_EXAMPLES ?= 1000

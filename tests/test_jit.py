@@ -12,6 +12,9 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # compiles every kernel in a subprocess with an empty cache
+
+
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "momaslope"
 
 # Compiles every kernel afresh (an empty Numba cache: a cached caller would not type its callees) through the

@@ -36,7 +36,10 @@ _EXPORTS = {
     # controllers (eqs. 10-19) and their protocol
     "ANFC": "momaslope.control", "TaskSpacePID": "momaslope.control", "ComputedTorque": "momaslope.control",
     "SlidingMode": "momaslope.control", "NullSpaceController": "momaslope.control",
-    "NeuralFuzzySystem": "momaslope.control", "Controller": "momaslope.control", "ControlOutput": "momaslope.control",
+    "NeuralFuzzySystem": "momaslope.control", "TaskSpaceController": "momaslope.control",
+    "Controller": "momaslope.control.protocol", "CompiledController": "momaslope.control.protocol",
+    "ControlOutput": "momaslope.control.protocol", "ControllerSetup": "momaslope.control.registry",
+    "Reference": "momaslope.reference",
     # errors
     "ModelError": "momaslope.errors", "RobotFileError": "momaslope.errors", "ScenarioError": "momaslope.errors",
     "SimulationDiverged": "momaslope.errors",

@@ -147,6 +147,7 @@ def cluster(tmp_path):
         assert all(process.poll() is not None for process in processes)
 
 
+@pytest.mark.slow
 def test_sweep_through_a_scheduler_with_two_workers_equals_the_local_sweep(cluster, tmp_path, capsys, monkeypatch):
     common = ["sweep", "paper", "--vary", "seed=1..2", "--vary", "slope_deg=10,20", "--controller", "pid",
               "--no-progress", *SETS]
@@ -157,7 +158,8 @@ def test_sweep_through_a_scheduler_with_two_workers_equals_the_local_sweep(clust
     capsys.readouterr()
     remote, local = _rows(tmp_path / "remote" / "sweep.csv"), _rows(tmp_path / "local" / "sweep.csv")
     assert len(remote) == 4
-    for a, b in zip(remote, local):
+    assert len(local) == len(remote)
+    for a, b in zip(remote, local, strict=True):
         assert {key: a[key] for key in ["run", "seed", "slope_deg", "status", *MEASURED]} == \
                {key: b[key] for key in ["run", "seed", "slope_deg", "status", *MEASURED]}
         assert a["status"] == "completed"

@@ -1,11 +1,13 @@
 """The builtin URDF robots end to end: `check-model pioneer3dx-kinova` (six joints) with the independent URDF
 check, and a short `run kinova-slope` (pioneer3dx-kinova4, four joints kept) through the compiled loop."""
 
+import pytest
 import json
 
 from momaslope.cli import main
 
 
+@pytest.mark.slow
 def test_check_model_runs_the_independent_urdf_check(capsys):
     assert main(["check-model", "pioneer3dx-kinova", "--slope", "10"]) == 0
     printed = capsys.readouterr().out

@@ -97,6 +97,7 @@ def _running(out: Path) -> bool:
     return any(out.rglob(".momaslope-partial-*/scenario.toml"))
 
 
+@pytest.mark.slow
 def test_signals_stop_runs_cleanly_and_keep_the_log(tmp_path):
     cases = {  # name: (command, signal, the folder holding the interrupted run)
         "run-int": (["run", "paper", "--no-figures"], signal.SIGINT, ""),
@@ -116,7 +117,7 @@ def test_signals_stop_runs_cleanly_and_keep_the_log(tmp_path):
         for name in sorted(pending):
             if name not in started and _running(tmp_path / name):
                 started[name] = time.monotonic()
-            if name in started and time.monotonic() - started[name] > 4.0:  # past the cache load, in the loop
+            if name in started and time.monotonic() - started[name] > 6.0:  # past the cache load, in the loop
                 processes[name].send_signal(cases[name][1])
                 pending.discard(name)
         time.sleep(0.1)

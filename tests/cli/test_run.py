@@ -133,7 +133,7 @@ def test_compare_runs_every_controller_on_the_same_draw(tmp_path, capsys):
 def test_compare_rejects_unknown_controller(capsys):
     assert main(["compare", "paper", "--controllers", "anfc,magic"]) == 2
     assert capsys.readouterr().err.strip() == ("error: --controllers: unknown controller(s) magic; allowed: anfc, "
-                                               "pid, computed-torque, sliding-mode")
+                                               "pid, computed-torque, sliding-mode, plugin")
 
 
 def test_sweep_runs_every_combination(tmp_path, capsys):

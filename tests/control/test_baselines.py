@@ -220,7 +220,7 @@ def test_scaled_robot_scales_every_mass_and_inertia_only(plant):
     np.testing.assert_allclose(scaled.platform.body.inertia, 1.5 * robot.platform.body.inertia)
     assert scaled.platform.wheels.inertia_axle == pytest.approx(1.5 * robot.platform.wheels.inertia_axle)
     assert scaled.platform.wheels.inertia_diametral == pytest.approx(1.5 * robot.platform.wheels.inertia_diametral)
-    for link, scaled_link in zip(robot.arm.links, scaled.arm.links):
+    for link, scaled_link in zip(robot.arm.links, scaled.arm.links, strict=True):
         np.testing.assert_allclose(scaled_link.body.inertia, 1.5 * link.body.inertia)
         np.testing.assert_array_equal(scaled_link.body.com, link.body.com)
         assert (scaled_link.d, scaled_link.a, scaled_link.alpha) == (link.d, link.a, link.alpha)

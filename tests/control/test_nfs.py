@@ -89,7 +89,7 @@ def test_rates_match_reference(shape):
     gains = (0.2, 0.1, 0.15)
     ref = ref_rates(chi, gamma, centers, widths, weights, *gains, nfs.sigma_floor)
     out = nfs.rates(chi, gamma, *gains)
-    for actual, desired in zip(out, ref):
+    for actual, desired in zip(out, ref, strict=True):
         assert_close(actual, desired)
     g, flat = nfs.rates(chi, gamma, *gains, flat=True)
     assert_close(g, ref[0])
@@ -171,7 +171,7 @@ def test_gradients_match_finite_differences(seed):
     blocks = [(0, n_w), (n_w, n_w + n_c), (n_w + n_c, n_w + 2 * n_c)]
     theta0 = nfs.parameter_vector()
     h = 1e-6
-    for (start, stop), grad in zip(blocks, analytic):
+    for (start, stop), grad in zip(blocks, analytic, strict=True):
         fd = np.empty((n_k, stop - start))
         for p in range(start, stop):
             plus, minus = theta0.copy(), theta0.copy()

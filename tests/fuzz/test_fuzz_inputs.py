@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 
 import tomli_w
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from .generators import (BAD_NUMBERS, assert_clean_exit, base_robot, base_scenario, broken_bytes, dotted, leaf_paths,
@@ -47,8 +47,7 @@ def test_base_scenario_is_valid():
 def test_malformed_scenario_files(case):
     document, touched = case
     data = to_toml_bytes(document)
-    if data is None:
-        return
+    assume(data is not None)  # a mutation TOML cannot hold (hypothesis counts it as discarded, not passed)
     with tempfile.TemporaryDirectory() as folder:
         path = _write(Path(folder), "s.toml", data)
         assert_clean_exit(["validate", str(path)], names=_names(touched))
@@ -74,8 +73,7 @@ def test_broken_toml_and_bytes(data):
 def test_malformed_robot_files(case):
     document, touched = case
     data = to_toml_bytes(document)
-    if data is None:
-        return
+    assume(data is not None)
     with tempfile.TemporaryDirectory() as folder:
         robot = _write(Path(folder), "robot.toml", data)
         scenario = _write(Path(folder), "scenario.toml", tomli_w.dumps({**SCENARIO, "robot": "robot.toml"}).encode())

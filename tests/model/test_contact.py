@@ -238,3 +238,52 @@ def test_the_small_cross_product_is_numpys_bit_for_bit(rng):
         a = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
         b = rng.normal(size=3) * 10.0 ** rng.uniform(-6, 6)
         assert np.array_equal(_cross(a, b), np.cross(a, b))
+
+
+def _force_angle_by_hand(points, com, force, moment):
+    """Papadopoulos & Rey (2000), built differently from the code: per edge of the support triangle (taken
+    counter-clockwise seen from +Z), the axis point Q nearest the COM and l = Q − c; the equivalent force f*
+    in the plane normal to the axis has f's component along l̂ and the component along â × l̂ that gives the
+    same moment about the axis as f at the COM plus the moment n; θ is the signed angle from l̂ to f* about
+    â; the distance is that of Q from f*'s line of action through the COM, |l × f̂*|."""
+    if np.cross(points[1] - points[0], points[2] - points[0])[2] < 0:
+        points = points[[1, 0, 2]]
+    betas = []
+    for start, end in ((points[0], points[1]), (points[1], points[2]), (points[2], points[0])):
+        axis = (end - start) / np.linalg.norm(end - start)
+        along = np.dot(com - start, axis)
+        lever = start + along * axis - com
+        unit = lever / np.linalg.norm(lever)
+        side = np.cross(axis, unit)
+        # moment of the applied loads about the axis (taken through Q): â·((c − Q) × f) + â·n
+        about_axis = np.dot(axis, np.cross(-lever, force)) + np.dot(axis, moment)
+        # f* = a·l̂ + b·(â × l̂) applied at c: â·((c − Q) × f*) = b·â·(−l × (â × l̂)) = b·|l| (for l ⟂ â)
+        f_star = np.dot(force, unit) * unit + about_axis / np.dot(axis, np.cross(-lever, side)) * side
+        f_unit = f_star / np.linalg.norm(f_star)
+        angle = math.atan2(np.dot(np.cross(unit, f_unit), axis), np.dot(unit, f_unit))
+        distance = np.linalg.norm(np.cross(lever, f_unit))
+        betas.append(angle * distance * np.linalg.norm(f_star))
+    return min(betas)
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_force_angle_measure_against_an_independent_computation(rng, clockwise):
+    """With the net force oblique to each axis's lever (so ‖d_i‖ ≠ ‖l_i‖) and a moment, the measure is the
+    2000 form β = min θ_i‖d_i‖‖f_i*‖; a measure without the distance term, or with ‖l_i‖ for it, is not."""
+    from momaslope.model.contact import force_angle_measure
+    points = np.array([[0.0, 0.165, 0.0], [0.0, -0.165, 0.0], [-0.21, 0.0, 0.0]])
+    if clockwise:
+        points = points[[1, 0, 2]]
+    for _ in range(20):
+        com = np.array([rng.uniform(-0.15, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(0.2, 0.5)])
+        force = np.array([rng.uniform(-60, 60), rng.uniform(-60, 60), rng.uniform(-200, -120)])
+        moment = rng.uniform(-15, 15, 3)
+        beta, _ = force_angle_measure(points, com, force, moment)
+        assert beta == pytest.approx(_force_angle_by_hand(points, com, force, moment), rel=1e-9, abs=1e-12)
+    # the case is one where the distance term matters: ‖d‖ differs from ‖l‖ by more than the tolerance
+    com, force = np.array([-0.05, 0.02, 0.35]), np.array([40.0, -25.0, -160.0])
+    beta, _ = force_angle_measure(points, com, force, np.array([3.0, -2.0, 1.0]))
+    without_moment, _ = force_angle_measure(points, com, force, np.zeros(3))
+    assert abs(beta - without_moment) > 1e-3 * abs(beta)  # the moment enters
+    lever = np.array([0.0, 0.165, 0.0]) + np.dot(com - [0.0, 0.165, 0.0], [0, -1, 0]) * np.array([0, -1, 0]) - com
+    assert abs(np.linalg.norm(np.cross(lever, force / np.linalg.norm(force))) - np.linalg.norm(lever)) > 1e-3

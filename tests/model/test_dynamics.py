@@ -223,6 +223,7 @@ def _rk4_free_motion(model, zeta, qdot, dt, steps):
     return np.array(energies), np.array(residuals)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("slope_deg", [0.0, 30.0])
 def test_energy_conserved_under_zero_torque(robot, slope_deg):
     """5 s of free motion (fixed-step RK4, 0.5 ms): total energy drift ≤ 1e-6 relative, A·ζ̇ at round-off."""

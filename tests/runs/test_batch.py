@@ -38,7 +38,7 @@ def test_aggregate_against_numpy():
     rows.append({"controller": "pid", "slope_deg": "10", "status": ERROR, "metrics": None})
     table = aggregate(rows, ["controller", "slope_deg"], ["e", "n"])
     assert [(row["controller"], row["runs"], row["failed"]) for row in table] == [("anfc", 9, 0), ("pid", 8, 2)]
-    for row, data in zip(table, values.values()):
+    for row, data in zip(table, values.values(), strict=True):
         ordered = np.sort(data)
         n = data.size
 
@@ -105,6 +105,7 @@ def client():
         yield client
 
 
+@pytest.mark.slow
 def test_same_results_in_process_and_on_two_workers_whatever_the_finishing_order(client, tmp_path):
     # run 0 simulates six times longer than the others, so on two workers it finishes after them
     scenarios = [_paper("seed=1", "duration_s=0.06")] + [_paper(f"seed={seed}") for seed in (2, 3, 4)]
@@ -116,12 +117,13 @@ def test_same_results_in_process_and_on_two_workers_whatever_the_finishing_order
     # the test requires only that the results come back in task order and equal the in-process ones
     assert sorted(finished) == [0, 1, 2, 3]
     assert [outcome.index for outcome in there] == [0, 1, 2, 3]
-    for a, b in zip(here, there):
+    for a, b in zip(here, there, strict=True):
         assert a.status == b.status == "completed"
         assert _measured(a.metrics) == _measured(b.metrics)
         assert (a.folder / "timeseries.csv").read_bytes() == (b.folder / "timeseries.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_montecarlo_on_two_workers_equals_in_process(client, tmp_path):
     scenario = _paper()
     kwargs = dict(controllers=["anfc", "pid"], variations={"slope_deg": [10, 20]}, figures=False)
@@ -130,12 +132,14 @@ def test_montecarlo_on_two_workers_equals_in_process(client, tmp_path):
     assert [(row["controller"], row["slope_deg"], row["seed"]) for row in there.runs] == [
         (c, s, 1) for c in ("anfc", "pid") for s in (10, 20)]
     timing = tuple(f"{key}_{statistic}" for key in TIMING_KEYS for statistic in STATISTICS)
-    for a, b in zip(here.groups, there.groups):
+    assert len(here.groups) == len(there.groups) == 4
+    for a, b in zip(here.groups, there.groups, strict=True):
         assert {k: v for k, v in a.items() if k not in timing} == {k: v for k, v in b.items() if k not in timing}
     assert [group["runs"] for group in there.groups] == [1, 1, 1, 1]
     assert there.groups[0]["rms_position_error_mm_mean"] < there.groups[2]["rms_position_error_mm_mean"]
 
 
+@pytest.mark.slow
 def test_warm_up_runs_once_on_every_worker(client):
     seconds = register_warm_up(client)
     assert len(seconds) == 2 and all(value is not None and value > 0 for value in seconds.values())

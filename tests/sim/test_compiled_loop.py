@@ -50,6 +50,7 @@ def test_compiled_loop_reproduces_the_python_loop(overrides):
     assert_same_columns(python, compiled)
 
 
+@pytest.mark.slow
 def test_longer_anfc_run_stays_together():
     python, compiled = both("controller.name=anfc", "duration_s=0.08", "integration.log_period_s=0.01")
     assert_same_columns(python, compiled, rtol=1e-8)

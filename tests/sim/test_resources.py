@@ -8,17 +8,19 @@ import pytest
 
 from momaslope.errors import ScenarioError
 from momaslope.sim.build import build_run
+from momaslope.sim.engine import EngineChoice
 from momaslope.sim.resources import LongRunWarning, check_resources, estimate_resources
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 
 SHORT = ['controller.name="pid"', "duration_s=0.05", "integration.log_period_s=0.001"]
+COMPILED = EngineChoice(compiled=True, reason=None)
 
 
 def test_counts_match_the_built_and_run_objects():
     scenario = load_scenario("paper", overrides=SHORT)
-    estimate = estimate_resources(scenario)
     setup = build_run(scenario)
+    estimate = estimate_resources(scenario, setup.engine)
     assert estimate.control_steps == pytest.approx(5000)
     noise = setup.disturbances.compiled_arrays()[0]
     assert estimate.noise_samples == pytest.approx(noise.shape[0])
@@ -38,9 +40,9 @@ def test_a_run_that_does_not_fit_is_refused_with_the_numbers_and_keys():
     assert "disturbances.noise.sample_time_s" in message and "\n" not in message
     # the same scenario fits with 10 ms samples, and a tiny budget refuses even that
     fine = load_scenario("paper", overrides=SHORT)
-    check_resources(fine)
+    check_resources(fine, COMPILED)
     with pytest.raises(ScenarioError, match="does not fit in memory"):
-        check_resources(fine, available_bytes=1000.0)
+        check_resources(fine, COMPILED, available_bytes=1000.0)
 
 
 @pytest.mark.parametrize("override, fragment", [
@@ -56,9 +58,9 @@ def test_absurd_steps_are_refused_before_anything_is_allocated(override, fragmen
 def test_a_long_run_gets_one_warning_with_its_estimate():
     scenario = load_scenario("paper", overrides=["integration.control_period_s=1e-6", "duration_s=1000"])
     with pytest.warns(LongRunWarning, match=r"long run: 1e\+09 control steps.*h on the compiled loop"):
-        estimate = check_resources(scenario)
+        estimate = check_resources(scenario, COMPILED)
     assert math.isclose(estimate.control_steps, 1e9)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_resources(load_scenario("paper", overrides=SHORT))  # a short run: no warning
+        check_resources(load_scenario("paper", overrides=SHORT), COMPILED)  # a short run: no warning
     assert np.isfinite(estimate.wall_time_s)

@@ -69,7 +69,9 @@ def test_too_long_control_period_diverges_with_time_and_cause_and_keeps_the_log(
 @pytest.mark.parametrize("controller", ["anfc", "pid", "computed-torque", "sliding-mode"])
 def test_every_controller_builds_from_the_scenario(controller):
     setup = build_run(load_scenario("paper", overrides=REDUCED + [f"controller.name={controller}"]))
-    assert setup.controller.get_state().ndim == 1
+    # the state: ∫γ (6 rows), and for the ANFC also the NFS's 6 × 20 rules of 36 centres, 36 widths and a weight
+    size = {"anfc": 6 + 6 * 20 * (2 * 36 + 1), "pid": 6, "computed-torque": 6, "sliding-mode": 0}[controller]
+    assert setup.controller.get_state().shape == (size,)
     np.testing.assert_allclose(setup.plant.pose(setup.zeta0), setup.trajectory.reference(0.0).pose, atol=1e-12)
 
 

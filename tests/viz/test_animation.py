@@ -214,6 +214,7 @@ def test_contact_forces_and_support_triangle(synthetic, synthetic_plain):
     assert plain["contacts"] is False and "normal_forces_n" not in plain["extras"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmt", ["gif", "mp4"])
 def test_video(synthetic, tmp_path, fmt):
     folder, _, columns = synthetic
@@ -276,6 +277,7 @@ def _status(dom: str) -> str:
     return match.group(1) if match else "(no status element)"
 
 
+@pytest.mark.slow
 def test_in_chromium(synthetic, tmp_path):
     """The file opens from disk in headless Chromium without JavaScript errors; the robot is drawn at two
     times (pixels that vanish when it is hidden) and the pictures differ where it moved."""

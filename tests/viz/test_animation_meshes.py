@@ -227,6 +227,7 @@ def _link_blue(image: np.ndarray) -> np.ndarray:
     return (blue - red > 90) & (green - red > 30) & (blue > 150)
 
 
+@pytest.mark.slow
 def test_video_draws_the_mesh_hulls(kinova, tmp_path):
     from PIL import Image
     folder = kinova[0]
@@ -256,6 +257,7 @@ def _collada_points_and_triangles(path: str) -> tuple[np.ndarray, int]:
     return points @ matrix[:3, :3].T + matrix[:3, 3], triangles
 
 
+@pytest.mark.slow
 def test_meshes_in_chromium(kinova, tmp_path):
     """The page with the Jaco2's meshes opens without JavaScript errors; three.js's parse of each Collada
     file (vertex count, bounds in frame B) matches this test's reading placed by the full URDF's
@@ -340,6 +342,7 @@ def _small_urdf(folder: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_stl_and_obj_meshes_in_chromium(tmp_path):
     """Binary and ASCII STL and OBJ files with scales and rotated origins on joints about x, y, z: the
     vertices in the page (three.js's STLLoader, OBJLoader2) where the URDF's kinematics puts them."""

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._extras import MissingExtra, require
 from ..model import SlopeModel
 from ..model.kinematics import forward_kinematics, wrap_angle
 
@@ -155,10 +156,21 @@ def check_model(model: SlopeModel, *, seed: int = 0, samples: int = 5,
         below(f"energy drift, τ = 0, {energy_duration_s:g} s RK4 ({1e3 * dt:g} ms), rel.", drift, 1e-6),
         below("constraint residual |A·ζ̇| along the run", residual, 1e-12),
     ]
+    if not mujoco_available():
+        return results  # the MuJoCo checks need the mujoco extra (check-model says so)
     results += _mujoco_checks(model, seed=seed, samples=samples)
     if hasattr(model.robot.arm, "urdf"):
         results += _urdf_checks(model, seed=seed, samples=samples)
     return results
+
+
+def mujoco_available() -> bool:
+    """Whether the ``mujoco`` extra is installed (then :func:`check_model` adds MuJoCo's independent checks)."""
+    try:
+        require("mujoco", "the MuJoCo model check")
+    except MissingExtra:
+        return False
+    return True
 
 
 def _urdf_checks(model: SlopeModel, *, seed: int, samples: int) -> list[CheckResult]:

@@ -15,12 +15,14 @@ from typing import Optional
 
 import click
 
+from .._extras import MissingExtra
 from ..errors import ModelError, RobotFileError, RunInterrupted, ScenarioError, signal_name
 from ._common import UserError, cli
 
 __all__ = ["cli", "main"]
 
-_USER_ERRORS = (RobotFileError, ModelError, ScenarioError)
+#: Bad input, and a missing optional extra: one ``error:`` line, exit status 2.
+_USER_ERRORS = (RobotFileError, ModelError, ScenarioError, MissingExtra)
 
 from . import model as _model_commands  # noqa: E402,F401  (registers the commands)
 from . import runs as _run_commands  # noqa: E402,F401

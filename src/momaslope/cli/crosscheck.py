@@ -65,6 +65,8 @@ def mjcf_command(robot: str, slope: float, variant: str, friction: float, out_fi
     from ..mujoco import robot_mjcf
     from ..robot import load_robot
     text = robot_mjcf(load_robot(robot), slope, variant=variant, friction=friction)
+    from .._extras import require
+    require("mujoco", "checking the MJCF")
     import mujoco
     mujoco.MjModel.from_xml_string(text)  # it compiles
     if out_file is None:

@@ -46,6 +46,10 @@ def check_model_command(robot: str, slope: float, seed: int, samples: int) -> No
                       "pass" if result.passed else "FAIL")
     console = _console()
     console.print(table)
+    from ..analysis.model_checks import mujoco_available
+    if not mujoco_available():
+        console.print("MuJoCo's independent checks not run: they need the 'mujoco' extra "
+                      "(pip install 'momaslope[mujoco]')")
     failed = [result.name for result in results if not result.passed]
     if failed:
         console.print(f"{len(failed)} of {len(results)} checks failed")

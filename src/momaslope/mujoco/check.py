@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._extras import require
 from ..model import SlopeModel
 from .mjcf import robot_mjcf
 
@@ -18,6 +19,7 @@ __all__ = ["model_check_model", "mujoco_dynamics", "dynamics_differences"]
 
 def model_check_model(model: SlopeModel):
     """The compiled MuJoCo model (``"model-check"`` variant) of ``model``'s robot and slope."""
+    require("mujoco", "the MuJoCo model check")
     import mujoco
     return mujoco.MjModel.from_xml_string(robot_mjcf(model.robot, model.slope_deg, variant="model-check"))
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._extras import require
 from ..model.kinematics import euler_zyz, euler_zyz_rate_matrix, rot_y, wrap_angle
 from .mjcf import CASTER_GEOM, END_EFFECTOR_SITE, PLATFORM_BODY, WHEEL_BODIES, WHEEL_GEOMS, joint_names, link_body, \
     robot_mjcf
@@ -50,6 +51,7 @@ class MujocoRobot:
     """
 
     def __init__(self, robot, slope_deg: float, *, friction: float, timestep: float):
+        require("mujoco", "the MuJoCo plant (integration.plant = \"mujoco\")")
         import mujoco
         self._mj = mujoco
         self.robot = robot

@@ -16,6 +16,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from .._extras import require
 from ..errors import ModelError
 from ..model import SlopeModel
 from ..robot.urdf import UrdfArm
@@ -43,6 +44,7 @@ def _stripped_urdf(path: str) -> str:
 def urdf_check_model(model: SlopeModel):
     """(MjModel, {ζ index: qpos address}, {locked joint: qpos address}) of MuJoCo's own import of the arm's
     URDF mounted on the ``"model-check"`` platform."""
+    require("mujoco", "the MuJoCo URDF check")
     import mujoco
     arm = model.robot.arm
     if not isinstance(arm, UrdfArm):

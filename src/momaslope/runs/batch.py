@@ -26,6 +26,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .._extras import require
 from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.result import RunStatus
 from .folders import METRICS
@@ -262,6 +263,7 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     """
     import logging
 
+    require("batch", "a Dask cluster (--workers N or --scheduler)")
     from distributed import Client, LocalCluster
     cluster = None
     try:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._extras import require
 from ..control import design
 from ..control.null_space import NullSpaceController, NullSpaceObjective
 from ..control.protocol import Controller
@@ -184,6 +185,8 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
         would not fit in memory (:func:`~momaslope.sim.resources.check_resources`, checked before anything
         the size of the run is allocated).
     """
+    if scenario.integration.plant == "mujoco":  # before anything is built or written
+        require("mujoco", "the MuJoCo plant (integration.plant = \"mujoco\")")
     try:
         robot = load_robot(scenario.robot)
     except ValueError as exc:

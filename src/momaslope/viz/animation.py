@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from .._extras import require
 from ..runs.folders import ANIMATION
 from .frames import AnimationFrames, animation_frames, margin_colour, sample_rows
 from .geometry import MeshPart, RobotGeometry, robot_geometry
@@ -62,6 +63,8 @@ def animate_run(run_dir: str | Path, out: str | Path | None = None, *, fps: floa
         If ``fps``, ``speed`` or ``fmt`` are out of range.
     OSError
         If the output cannot be written.
+    MissingExtra
+        If the ``viz`` extra (meshcat, imageio-ffmpeg) is not installed.
     """
     if not (isinstance(fps, (int, float)) and math.isfinite(fps) and 0 < fps <= 240):
         raise ValueError(f"fps must be in (0, 240], got {fps!r}")
@@ -77,6 +80,8 @@ def animate_run(run_dir: str | Path, out: str | Path | None = None, *, fps: floa
         raise ValueError(f"--out {out}: a {fmt} file must end in .{fmt}")
     if fmt == "html" and suffix in (".mp4", ".gif"):
         raise ValueError(f"--out {out}: an HTML animation cannot be written to a {suffix} file")
+    require("viz", f"the {fmt} animation", modules=("meshcat",) if fmt == "html" else
+            ("imageio_ffmpeg",) if fmt == "mp4" else ())
     run = load_run(run_dir)
     out = Path(out) if out is not None else Path(run_dir) / (ANIMATION if fmt == "html" else f"animation.{fmt}")
     if out.is_dir():

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._extras import require
 from ..model import SlopeModel
 from .frames import AnimationFrames
 from .scene import Scene, build_scene
@@ -87,6 +88,7 @@ def write_animation_html(frames: AnimationFrames, model: SlopeModel, path: str |
     OSError
         If the file cannot be written.
     """
+    require("viz", "the animation page", modules=("meshcat",))
     scene = build_scene(frames, model, meshes=meshes)
     data = json.dumps(_payload(frames, scene, title=title, speed=speed), separators=(",", ":"))
     data = data.replace("</", "<\\/")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._extras import require
 from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from .frames import AnimationFrames, inradius, margin_colour, slope_extent
@@ -158,6 +159,7 @@ def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *
 
     suffix = path.suffix.lower()
     if suffix == ".mp4":
+        require("viz", "an MP4 video", modules=("imageio_ffmpeg",))
         import imageio_ffmpeg
         matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
         writer = mpl_animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])

@@ -1,0 +1,37 @@
+"""Optional extras: what needs a package the core does not install, and the one message when it is missing.
+
+``pip install momaslope`` installs the core (the model, the controllers, the compiled loop, scenarios, figures);
+the extras add ``mujoco`` (the second plant and its model check), ``batch`` (Dask: ``compare``, ``sweep``,
+``montecarlo`` on workers or a cluster) and ``viz`` (meshcat's three.js page and ffmpeg for the animation).
+:func:`require` raises :class:`MissingExtra` naming the extra to install; the command line prints it as one
+``error:`` line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__all__ = ["MissingExtra", "EXTRAS", "require"]
+
+#: Each extra and the modules it provides.
+EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed"), "viz": ("meshcat", "imageio_ffmpeg")}
+
+
+class MissingExtra(ImportError):
+    """A feature needs an optional extra that is not installed; the message says which and how to install it."""
+
+
+def require(extra: str, feature: str, *, modules: tuple[str, ...] | None = None) -> None:
+    """Import the modules of ``extra`` (or just ``modules`` of it) or raise :class:`MissingExtra` for ``feature``.
+
+    Raises
+    ------
+    MissingExtra
+        ``"<feature> needs the '<extra>' extra: pip install 'momaslope[<extra>]' (no module <name>)"``.
+    """
+    for name in EXTRAS[extra] if modules is None else modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            raise MissingExtra(f"{feature} needs the '{extra}' extra: pip install 'momaslope[{extra}]' "
+                               f"(no module {name})") from None

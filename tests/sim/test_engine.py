@@ -1,0 +1,99 @@
+"""One engine decision (:func:`momaslope.sim.engine.choose_engine`): for every controller on both plants, the loop
+that runs is the one ``validate``, the resource estimate and the run's metadata name, and the estimate's cost is
+the recorded one of that engine."""
+
+import numpy as np
+import pytest
+
+import momaslope
+from momaslope.cli import main
+from momaslope.sim.build import build_run
+from momaslope.sim.engine import EngineChoice, choose_engine, step_costs
+from momaslope.sim.resources import estimate_resources
+
+from ..helpers import REDUCED
+
+
+class Zero:
+    """A controller of the protocol only (no compiled law)."""
+
+    name = "zero"
+
+    def reset(self): pass
+    def get_state(self): return np.zeros(0)
+    def set_state(self, state): pass
+
+    def evaluate(self, t, zeta, qdot, reference, f_ext=None):
+        return momaslope.ControlOutput(tau=np.zeros(6), state_rate=np.zeros(0), signals={})
+
+    def compute(self, t, zeta, qdot, reference, dt, f_ext=None):
+        return self.evaluate(t, zeta, qdot, reference, f_ext)
+
+
+CASES = {  # name: (scenario, overrides, compiled?, a fragment of the reason when not)
+    "anfc": ("paper", ['controller.name="anfc"'], True, None),
+    "pid": ("paper", ['controller.name="pid"'], True, None),
+    "computed-torque": ("paper", ['controller.name="computed-torque"'], True, None),
+    "sliding-mode": ("paper", ['controller.name="sliding-mode"'], True, None),
+    "null-space": ("steep-redundant", ["duration_s=0.002"], False, "controller.null_space"),
+    "redundant computed torque": ("steep-redundant", ["duration_s=0.002", "controller.null_space.enabled=false",
+                                                      'controller.name="computed-torque"'], False, "redundant arm"),
+    "continuous": ("paper", ['controller.name="pid"', 'integration.mode="continuous"',
+                             "duration_s=0.0002", "integration.control_period_s=1e-5"], False, "integration.mode"),
+    "exact reference": ("paper", ['controller.name="pid"', "integration.reference_step_s=0"], False,
+                        "not sampled"),
+    "forced python": ("paper", ['controller.name="pid"', 'integration.engine="python"'], False,
+                      'integration.engine = "python"'),
+}
+
+
+@pytest.mark.parametrize("plant", ["model", "mujoco"])
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_run_takes_the_engine_validate_and_the_estimate_name(case, plant, capsys):
+    name, overrides, compiled, reason = CASES[case]
+    if plant == "mujoco" and case == "continuous":
+        pytest.skip("the schema refuses continuous mode on MuJoCo (tested in tests/mujoco/test_plant.py)")
+    overrides = [*REDUCED, *overrides, f'integration.plant="{plant}"']
+    if name == "steep-redundant":
+        overrides = [item for item in overrides if not item.startswith(("duration_s=0.02", "disturbances"))]
+    scenario = momaslope.load_scenario(name, overrides=overrides)
+    setup = build_run(scenario)
+    assert setup.engine.compiled is compiled
+    assert (setup.engine.reason is None) is compiled and (reason is None or reason in setup.engine.reason)
+    estimate = estimate_resources(scenario, setup.engine)
+    assert estimate.engine == setup.engine.name
+    cost = step_costs()[plant][setup.engine.name]
+    steps = scenario.duration_s / scenario.integration.control_period_s
+    assert estimate.wall_time_s == pytest.approx(
+        steps * (cost["step_s"] + (scenario.integration.substeps - 1) * cost["substep_s"])
+        + (estimate.reference_segments + 1) * step_costs()["reference_sample_s"])
+    assert main(["validate", name, *[part for item in overrides for part in ("--set", item)]]) == 0
+    printed = capsys.readouterr().out.replace("\n", " ")
+    assert f"on the {setup.engine.name} loop" in printed
+    result = momaslope.run_scenario(scenario, setup=setup)
+    assert (result.metadata["engine"], result.metadata["engine_reason"]) == (setup.engine.name, setup.engine.reason)
+
+
+@pytest.mark.parametrize("plant", ["model", "mujoco"])
+def test_a_user_controller_takes_the_python_loop_and_says_why(plant):
+    scenario = momaslope.load_scenario("paper", overrides=[*REDUCED, f'integration.plant="{plant}"'])
+    setup = build_run(scenario, controller=Zero())
+    assert setup.engine == EngineChoice(False, "the zero controller has no compiled law (it follows the Controller "
+                                               "protocol only)")
+
+
+def test_compiled_is_refused_with_the_reason():
+    scenario = momaslope.load_scenario("paper", overrides=[*REDUCED, 'integration.engine="compiled"'])
+    with pytest.raises(momaslope.ScenarioError, match='"compiled" cannot run this scenario: the zero controller'):
+        choose_engine(scenario.integration, Zero())
+
+
+def test_costs_are_the_recorded_benchmark():
+    """The costs file is the benchmark's (benchmarks/bench_step_costs.py writes both copies, identical)."""
+    import json
+    from pathlib import Path
+    recorded = json.loads((Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "step_costs.json")
+                          .read_text())
+    assert recorded == step_costs()
+    for plant in ("model", "mujoco"):
+        assert 0 < step_costs()[plant]["compiled"]["step_s"] < step_costs()[plant]["python"]["step_s"]
