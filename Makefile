@@ -4,12 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz bench bench-run clean
+.PHONY: demo test fuzz bench bench-run clean docs docs-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BIN)/python -m pip install --quiet -e '.[test,bench,docs]'
 	$(BIN)/momaslope warm-up
 	touch $(STAMP)
 
@@ -18,7 +18,7 @@ demo: $(STAMP)
 	$(BIN)/momaslope run paper --out runs/paper --animate
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs
 
 # Many more generated bad inputs than CI runs (FUZZ_EXAMPLES per property test; README "Bad input, limits, interruptions").
 FUZZ_EXAMPLES ?= 1000
@@ -32,6 +32,18 @@ bench: $(STAMP)
 
 bench-run: $(STAMP)
 	$(BIN)/python benchmarks/run.py
+
+# The documentation site (docs/, the gallery in examples/ executed by sphinx-gallery) into docs/_build/html.
+# Always from scratch, so every example runs and every generated table is read again; warnings are errors and
+# cross-references nitpicky. SPHINXOPTS adds options (e.g. SPHINXOPTS=-q).
+SPHINXOPTS ?=
+docs: $(STAMP)
+	rm -rf docs/_build docs/auto_examples docs/reference/generated
+	$(BIN)/sphinx-build -b html -W --keep-going -n -d docs/_build/doctrees $(SPHINXOPTS) docs docs/_build/html
+
+# The site's tests (tests/docs) against the site `make docs` built: they fail if it is missing.
+docs-check: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q tests/docs
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

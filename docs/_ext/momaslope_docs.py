@@ -1,0 +1,578 @@
+"""Sphinx directives that generate momaslope's reference tables from the code and from results files.
+
+Nothing in these tables is typed by hand:
+
+``schema-tables``
+    A pydantic model's own JSON schema (``Model.model_json_schema()``) as one table per TOML table
+    (``[controller.anfc]``, ``[[arm.links]]``): key, type, default, unit (from the key's suffix), the allowed
+    values or range, and the description (the field's, else nothing; the table's text is the model's
+    docstring). A key added to the schema appears without editing a page.
+``metric-keys``
+    ``momaslope.analysis.metrics.METRIC_KEYS``: the keys of ``metrics.json``.
+``output-files``
+    ``momaslope.runs.catalog.OUTPUT_FILES``: every file momaslope writes.
+``json-table``
+    A table filled from a JSON file by key paths, with a caption naming the file, so that re-running a
+    benchmark (or a gallery example) updates the page.
+
+The directives build docutils nodes directly (no reST text is generated), so they work the same from MyST
+Markdown and from reST pages.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import re
+from pathlib import Path
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from sphinx import addnodes
+from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
+
+logger = logging.getLogger(__name__)
+
+# ------------------------------------------------------------------------------------------------ helpers
+
+#: Unit of a key from its suffix (the project's convention: units in key names). Longest suffix first.
+UNIT_SUFFIXES = (
+    ("_deg_s", "deg/s"), ("_kgm2", "kg·m²"), ("_mps", "m/s"), ("_deg", "deg"), ("_rad", "rad"),
+    ("_hz", "Hz"), ("_kg", "kg"), ("_nm", "N·m"), ("_mm", "mm"), ("_n", "N"), ("_m", "m"), ("_s", "s"),
+)
+
+
+def unit_of(key: str) -> str:
+    """The unit a key's suffix names (``slope_deg`` → deg, ``torque_limit_nm`` → N·m), or ``""``."""
+    for suffix, unit in UNIT_SUFFIXES:
+        if key.endswith(suffix):
+            return unit
+    return ""
+
+
+def import_object(path: str):
+    """``package.module.Name`` (or ``package.module``) → the object."""
+    module_name, _, attribute = path.rpartition(".")
+    try:
+        return importlib.import_module(path)
+    except ImportError:
+        pass
+    module = importlib.import_module(module_name)
+    return getattr(module, attribute)
+
+
+_INLINE = re.compile(r"``(?P<literal>.+?)``|:(?P<role>[a-z]+(?::[a-z]+)?):`(?P<target>[^`]+)`|\*(?P<emph>[^*\s][^*]*)\*")
+
+
+def inline(text: str, *, env=None) -> list[nodes.Node]:
+    """A docstring's one-paragraph text as inline nodes: ````x```` → literal, ``:class:`~a.B``` → a
+    cross-reference, ``*x*`` → emphasis; everything else as text."""
+    result: list[nodes.Node] = []
+    position = 0
+    for match in _INLINE.finditer(text):
+        if match.start() > position:
+            result.append(nodes.Text(text[position:match.start()]))
+        if match.group("literal") is not None:
+            result.append(nodes.literal(match.group("literal"), match.group("literal")))
+        elif match.group("emph") is not None:
+            result.append(nodes.emphasis(match.group("emph"), match.group("emph")))
+        else:
+            role = match.group("role").split(":")[-1]
+            target = match.group("target")
+            title, _, explicit = target.partition(" <")
+            if explicit:
+                target, shown = explicit.rstrip(">"), title
+            else:
+                shown = target.lstrip("~")
+                if target.startswith("~"):
+                    shown = shown.rsplit(".", 1)[-1]
+                target = target.lstrip("~")
+            reftype = {"func": "func", "meth": "meth", "class": "class", "mod": "mod", "data": "data",
+                       "attr": "attr", "exc": "exc", "obj": "obj"}.get(role)
+            if reftype is None or env is None:
+                result.append(nodes.literal(shown, shown))
+            else:
+                xref = addnodes.pending_xref("", refdomain="py", reftype=reftype, reftarget=target,
+                                             refexplicit=True, refwarn=True)
+                xref += nodes.literal(shown, shown, classes=["xref", "py", f"py-{reftype}"])
+                if env is not None:
+                    xref["refdoc"] = env.docname
+                result.append(xref)
+        position = match.end()
+    if position < len(text):
+        result.append(nodes.Text(text[position:]))
+    return result
+
+
+def paragraph(text: str, *, env=None) -> nodes.paragraph:
+    node = nodes.paragraph()
+    node.extend(inline(" ".join(text.split()), env=env))
+    return node
+
+
+def table(header: list[str], rows: list[list], *, widths: list[int] | None = None, caption=None,
+          classes=()) -> nodes.table:
+    """A docutils table; each cell is a string, a node or a list of nodes."""
+    table_node = nodes.table(classes=["momaslope-table", *classes])
+    if caption is not None:
+        title = nodes.title()
+        title.extend(caption if isinstance(caption, list) else [nodes.Text(caption)])
+        table_node += title
+    group = nodes.tgroup(cols=len(header))
+    table_node += group
+    for width in widths or [1] * len(header):
+        group += nodes.colspec(colwidth=width)
+
+    def row_node(cells):
+        row = nodes.row()
+        for cell in cells:
+            entry = nodes.entry()
+            if isinstance(cell, nodes.paragraph):
+                entry += cell
+            else:
+                para = nodes.paragraph()
+                if isinstance(cell, nodes.Node):
+                    para += cell
+                elif isinstance(cell, list):
+                    para.extend(cell)
+                else:
+                    para += nodes.Text(str(cell))
+                entry += para
+            row += entry
+        return row
+
+    head = nodes.thead()
+    head += row_node(header)
+    group += head
+    body = nodes.tbody()
+    for cells in rows:
+        body += row_node(cells)
+    group += body
+    return table_node
+
+
+def section(title: str, ident: str, children: list[nodes.Node], *, literal_title: bool = True) -> nodes.section:
+    node = nodes.section(ids=[ident], names=[ident])
+    heading = nodes.title()
+    heading += nodes.literal(title, title) if literal_title else nodes.Text(title)
+    node += heading
+    node.extend(children)
+    return node
+
+
+# ------------------------------------------------------------------------------------------------ schema
+
+
+def _number(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return f"{value:.1f}" if abs(value) < 1e4 else f"{value:g}"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def toml_value(value) -> str:
+    """A default as it would be written in TOML."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, (int, float)):
+        return _number(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(item) for item in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{key} = {toml_value(item)}" for key, item in value.items()) + "}"
+    return str(value)
+
+
+class Schema:
+    """A pydantic JSON schema with its ``$defs``, walked into TOML tables."""
+
+    def __init__(self, schema: dict):
+        self.schema = schema
+        self.defs = schema.get("$defs", {})
+
+    def resolve(self, node: dict) -> dict:
+        while "$ref" in node:
+            node = self.defs[node["$ref"].rsplit("/", 1)[-1]]
+        return node
+
+    def is_table(self, node: dict) -> bool:
+        """A nested model (a TOML table with fixed keys), as opposed to a free ``{name: value}`` table."""
+        node = self.resolve(node)
+        return node.get("type") == "object" and "properties" in node
+
+    def table_of(self, node: dict):
+        """(model schema, is_array) when ``node`` is a table or an array of tables, else None."""
+        if self.is_table(node):
+            return self.resolve(node), False
+        if node.get("type") == "array" and "items" in node and self.is_table(node["items"]):
+            return self.resolve(node["items"]), True
+        return None
+
+    # -- one field -------------------------------------------------------------------------------
+    def type_text(self, node: dict) -> str:
+        if "$ref" in node:
+            return "table"
+        if "anyOf" in node:
+            branches = [item for item in node["anyOf"] if item.get("type") != "null"]
+            text = " or ".join(self.type_text(item) for item in branches)
+            return text + (" or none" if len(branches) < len(node["anyOf"]) else "")
+        kind = node.get("type")
+        if "enum" in node or "const" in node:
+            return {"string": "str", "integer": "int", "number": "float"}.get(kind, "value")
+        if kind == "array":
+            items = node.get("items", {})
+            count = ""
+            low, high = node.get("minItems"), node.get("maxItems")
+            if low is not None and low == high:
+                count = f" ({low})"
+            elif low is not None and high is not None:
+                count = f" ({low}–{high})"
+            elif low is not None:
+                count = f" (≥ {low})"
+            return f"list of {self.type_text(items)}{count}"
+        if kind == "object":
+            inner = node.get("additionalProperties")
+            return f"{{name: {self.type_text(inner)}}}" if isinstance(inner, dict) else "table"
+        return {"number": "float", "integer": "int", "boolean": "bool", "string": "str", "null": "none"}.get(kind, str(kind))
+
+    def bounds_text(self, node: dict) -> str:
+        parts = []
+        if "minimum" in node:
+            parts.append(f"≥ {_number(node['minimum'])}")
+        if "exclusiveMinimum" in node:
+            parts.append(f"> {_number(node['exclusiveMinimum'])}")
+        if "maximum" in node:
+            parts.append(f"≤ {_number(node['maximum'])}")
+        if "exclusiveMaximum" in node:
+            parts.append(f"< {_number(node['exclusiveMaximum'])}")
+        if "minLength" in node:
+            parts.append("not empty" if node["minLength"] == 1 else f"≥ {node['minLength']} characters")
+        return ", ".join(parts)
+
+    def allowed_text(self, node: dict) -> str:
+        """Allowed values (enums, consts) or the range (bounds), also of list items and union branches."""
+        if "anyOf" in node:
+            texts = []
+            for item in node["anyOf"]:
+                if item.get("type") == "null":
+                    continue
+                text = self.allowed_text(item)
+                if text and text not in texts:
+                    texts.append(text)
+            return "; ".join(texts)
+        if "enum" in node:
+            return " | ".join(json.dumps(value, ensure_ascii=False) for value in node["enum"])
+        if "const" in node:
+            return json.dumps(node["const"], ensure_ascii=False)
+        if node.get("type") == "array" and isinstance(node.get("items"), dict):
+            inner = self.allowed_text(node["items"])
+            return f"each {inner}" if inner else ""
+        if node.get("type") == "object" and isinstance(node.get("additionalProperties"), dict):
+            inner = self.allowed_text(node["additionalProperties"])
+            return f"each {inner}" if inner else ""
+        return self.bounds_text(node)
+
+    # -- tables ------------------------------------------------------------------------------------
+    def tables(self, model: dict, path: str, array: bool = False):
+        """Yield (TOML path, is array of tables, model schema) for ``model`` and every table below it."""
+        model = self.resolve(model)
+        yield path, array, model
+        for key, node in model.get("properties", {}).items():
+            found = self.table_of(node)
+            if found is not None:
+                child, child_array = found
+                yield from self.tables(child, f"{path}.{key}" if path else key, child_array)
+
+
+def _header(path: str, array: bool) -> str:
+    if not path:
+        return "top level"
+    return f"[[{path}]]" if array else f"[{path}]"
+
+
+def _ident(prefix: str, path: str) -> str:
+    return nodes.make_id(f"{prefix}-{path or 'top-level'}")
+
+
+class SchemaTables(SphinxDirective):
+    """``.. schema-tables:: package.module.Model`` — one table per TOML table of the model's JSON schema.
+
+    Options: ``:root:`` the TOML path of the model itself (default: the top level of the file);
+    ``:tables:`` a comma-separated list of TOML paths to show (default: all); ``:prefix:`` prefix of the
+    section ids (default: the model's name).
+    """
+
+    required_arguments = 1
+    option_spec = {"root": directives.unchanged, "tables": directives.unchanged, "prefix": directives.unchanged}
+
+    def run(self):
+        model = import_object(self.arguments[0])
+        schema = Schema(model.model_json_schema())
+        root = self.options.get("root", "")
+        wanted = [item.strip() for item in self.options.get("tables", "").split(",") if item.strip()]
+        prefix = self.options.get("prefix", model.__name__.strip("_").lower())
+        sections = []
+        seen = set()
+        for path, array, table_schema in schema.tables(schema.schema, root):
+            seen.add(path)
+            if wanted and path not in wanted:
+                continue
+            sections.append(self._section(schema, path, array, table_schema, prefix))
+        missing = [item for item in wanted if item not in seen]
+        if missing:
+            raise self.error(f"schema-tables {self.arguments[0]}: no table {', '.join(missing)} "
+                             f"(tables: {', '.join(sorted(seen))})")
+        return sections
+
+    def _section(self, schema: Schema, path: str, array: bool, model: dict, prefix: str) -> nodes.section:
+        required = set(model.get("required", []))
+        rows, subtables = [], []
+        for key, node in model.get("properties", {}).items():
+            found = schema.table_of(node)
+            if found is not None:
+                child_path = f"{path}.{key}" if path else key
+                ref = nodes.reference("", "", internal=True, refid=_ident(prefix, child_path))
+                ref += nodes.literal(text=_header(child_path, found[1]))
+                subtables.append(ref)
+                continue
+            default = "required" if key in required else toml_value(node.get("default"))
+            description = node.get("description", "")
+            rows.append([nodes.literal(text=key), schema.type_text(node),
+                         nodes.literal(text=default) if key not in required else nodes.emphasis(text=default),
+                         unit_of(key), schema.allowed_text(node), inline(" ".join(description.split()), env=self.env)])
+        children: list[nodes.Node] = []
+        if model.get("description"):
+            for block in model["description"].split("\n\n"):
+                children.append(paragraph(block, env=self.env))
+        if rows:
+            children.append(table(["key", "type", "default", "unit", "allowed", "description"], rows,
+                                  widths=[18, 14, 12, 6, 20, 30], classes=["schema-table"]))
+        if subtables:
+            para = nodes.paragraph(text="Tables inside: ")
+            for index, ref in enumerate(subtables):
+                if index:
+                    para += nodes.Text(", ")
+                para += ref
+            children.append(para)
+        return section(_header(path, array), _ident(prefix, path), children)
+
+
+# ------------------------------------------------------------------------------------------------ catalogues
+
+
+class MetricKeys(SphinxDirective):
+    """``.. metric-keys::`` — the keys of ``metrics.json`` from ``momaslope.analysis.metrics.METRIC_KEYS``."""
+
+    def run(self):
+        from momaslope.analysis.metrics import METRIC_KEYS
+        rows = [[nodes.literal(text=key.name), key.unit, inline(key.meaning, env=self.env), key.present]
+                for key in METRIC_KEYS]
+        return [table(["key", "unit", "meaning", "present"], rows, widths=[28, 8, 50, 14],
+                      caption="Generated from momaslope.analysis.metrics.METRIC_KEYS")]
+
+
+class OutputFiles(SphinxDirective):
+    """``.. output-files::`` — every file momaslope writes, from ``momaslope.runs.catalog.OUTPUT_FILES``."""
+
+    def run(self):
+        from momaslope.runs.catalog import OUTPUT_FILES
+        rows = [[nodes.literal(text=item.name), item.written_by, item.where, inline(item.meaning, env=self.env)]
+                for item in OUTPUT_FILES]
+        return [table(["file", "written by", "where", "what it holds"], rows, widths=[22, 22, 14, 42],
+                      caption="Generated from momaslope.runs.catalog.OUTPUT_FILES")]
+
+
+# ------------------------------------------------------------------------------------------------ JSON tables
+
+
+class KeyPathError(LookupError):
+    pass
+
+
+def lookup(data, path: str):
+    """The value at ``path`` in parsed JSON: parts separated by ``/``; a list index is a number; ``@label``
+    picks the list item whose first element (a list) or whose ``name``/``label`` (a dict) is ``label``."""
+    value = data
+    walked = []
+    for part in path.strip().strip("/").split("/"):
+        walked.append(part)
+        if isinstance(value, list):
+            if part.startswith("@"):
+                label = part[1:]
+                matches = [item for item in value
+                           if (isinstance(item, list) and item and str(item[0]) == label)
+                           or (isinstance(item, dict) and label in (str(item.get("name")), str(item.get("label"))))]
+                if len(matches) != 1:
+                    raise KeyPathError(f"{'/'.join(walked)}: {len(matches)} items labelled {label!r}")
+                value = matches[0]
+                continue
+            try:
+                value = value[int(part)]
+            except (ValueError, IndexError):
+                raise KeyPathError(f"{'/'.join(walked)}: no index {part!r} in a list of {len(value)}") from None
+        elif isinstance(value, dict):
+            if part not in value:
+                raise KeyPathError(f"{'/'.join(walked)}: no key {part!r} (keys: {', '.join(map(str, value))})")
+            value = value[part]
+        else:
+            raise KeyPathError(f"{'/'.join(walked)}: {type(value).__name__} has no part {part!r}")
+    return value
+
+
+def format_value(value, spec: str) -> str:
+    if isinstance(value, bool) or value is None:
+        return "—" if value is None else str(value).lower()
+    if isinstance(value, (int, float)):
+        if isinstance(value, float) and not math.isfinite(value):
+            return str(value)
+        return format(value, spec) if spec else f"{value:.4g}"
+    if isinstance(value, list) and all(isinstance(item, (int, float)) for item in value):
+        return ", ".join(format_value(item, spec) for item in value)
+    return str(value)
+
+
+class JsonTable(SphinxDirective):
+    """A table filled from a JSON file.
+
+    .. code-block:: rst
+
+       .. json-table:: benchmarks/results/speed.json
+          :header: quantity | wall time (s) | real-time factor
+          :formats: | .2f | .2f
+          :caption: The 12 s paper run
+
+          ANFC, RK4 | paper/anfc, rk4/wall_time_s | paper/anfc, rk4/real_time_factor
+
+    The argument is a path relative to the repository root. Each content line is one row: the first cell is
+    text, every other cell a key path (:func:`lookup`: ``a/b/0``, ``rows/@label/1``); a cell in double quotes
+    is text. Or, with ``:records: rows`` and ``:columns: key | key``, one row per item of the list at that
+    path. ``:formats:`` are Python format specs per column. The caption names the file.
+    """
+
+    required_arguments = 1
+    final_argument_whitespace = True
+    has_content = True
+    option_spec = {"header": directives.unchanged_required, "formats": directives.unchanged,
+                   "caption": directives.unchanged, "records": directives.unchanged,
+                   "columns": directives.unchanged, "where": directives.unchanged}
+
+    def run(self):
+        root = Path(self.config.momaslope_repo_root)
+        relative = self.arguments[0].strip()
+        path = root / relative
+        self.env.note_dependency(str(path))
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise self.error(f"json-table: cannot read {relative}: {exc}") from None
+        header = [cell.strip() for cell in self.options["header"].split("|")]
+        formats = [cell.strip() for cell in self.options.get("formats", "").split("|")]
+        formats += [""] * (len(header) - len(formats))
+        rows = []
+        try:
+            if "records" in self.options:
+                columns = [cell.strip() for cell in self.options.get("columns", "").split("|")]
+                if len(columns) != len(header):
+                    raise self.error("json-table: :columns: and :header: must have as many cells")
+                records = lookup(data, self.options["records"])
+                where = self.options.get("where")
+                if where:
+                    key, _, wanted = where.partition("=")
+                    records = [item for item in records if str(lookup(item, key.strip())) == wanted.strip()]
+                for record in records:
+                    rows.append([format_value(lookup(record, column), spec) for column, spec in zip(columns, formats)])
+            else:
+                for line in self.content:
+                    if not line.strip():
+                        continue
+                    cells = [cell.strip() for cell in line.split("|")]
+                    if len(cells) != len(header):
+                        raise self.error(f"json-table: row {line!r} has {len(cells)} cells, the header {len(header)}")
+                    row = [cells[0]]
+                    for cell, spec in zip(cells[1:], formats[1:]):
+                        if len(cell) >= 2 and cell.startswith('"') and cell.endswith('"'):
+                            row.append(cell[1:-1])
+                        else:
+                            row.append(format_value(lookup(data, cell), spec))
+                    rows.append(row)
+        except KeyPathError as exc:
+            raise self.error(f"json-table {relative}: {exc}") from None
+        if not rows:
+            raise self.error(f"json-table {relative}: no rows")
+        caption: list[nodes.Node] = []
+        if self.options.get("caption"):
+            caption += inline(self.options["caption"] + " ", env=self.env)
+        caption += [nodes.Text("(from "), nodes.literal(text=relative), nodes.Text(")")]
+        return [table(header, rows, caption=caption, classes=["json-table"])]
+
+
+# ------------------------------------------------------------------------------------------------ references
+
+
+def _public_aliases(app) -> dict[str, str]:
+    """{defining module's path of a public object: ``momaslope.<name>``} for every name of ``momaslope.__all__``:
+    docstrings cite the defining module (``momaslope.sim.scenario.Scenario``), the API pages document the
+    public name (``momaslope.Scenario``)."""
+    import momaslope
+    aliases = {}
+    for name in momaslope.__all__:
+        obj = getattr(momaslope, name)
+        module, qualname = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+        if not (module and qualname):
+            continue
+        aliases[f"{module}.{qualname}"] = f"momaslope.{name}"
+        # the same object re-exported by a package on the way (momaslope.model.SlopeModel)
+        parts = module.split(".")
+        for end in range(2, len(parts)):
+            package = ".".join(parts[:end])
+            try:
+                if getattr(importlib.import_module(package), qualname, None) is obj:
+                    aliases[f"{package}.{qualname}"] = f"momaslope.{name}"
+            except ImportError:
+                continue
+    return aliases
+
+
+def resolve_public_alias(app, env, node, contnode):
+    """``missing-reference``: a reference to ``momaslope.x.y.Name`` (or one of its members) links to the page of
+    its public name ``momaslope.Name``. Only names in ``momaslope.__all__``; everything else stays missing."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    aliases = app.env.momaslope_aliases if hasattr(app.env, "momaslope_aliases") else None
+    if aliases is None:
+        aliases = app.env.momaslope_aliases = _public_aliases(app)
+    candidates = [target]
+    module = node.get("py:module")
+    if module and not target.startswith("momaslope"):
+        candidates.append(f"{module}.{target}")
+    for candidate in candidates:
+        for canonical, public in aliases.items():
+            if candidate == canonical or candidate.startswith(canonical + "."):
+                new_target = public + candidate[len(canonical):]
+                domain = env.domains["py"]
+                for reftype in (node.get("reftype"), "class", "func", "meth", "attr", "obj"):
+                    new = node.deepcopy()
+                    new["reftarget"] = new_target
+                    found = domain.resolve_xref(env, node.get("refdoc", env.docname), app.builder, reftype,
+                                                new_target, new, contnode)
+                    if found is not None:
+                        return found
+    return None
+
+
+def setup(app):
+    app.add_config_value("momaslope_repo_root", "..", "env")
+    app.add_directive("schema-tables", SchemaTables)
+    app.add_directive("metric-keys", MetricKeys)
+    app.add_directive("output-files", OutputFiles)
+    app.add_directive("json-table", JsonTable)
+    app.connect("missing-reference", resolve_public_alias)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
