@@ -47,6 +47,7 @@ exclude_patterns = [
 ]
 templates_path = ["_templates"]
 momaslope_repo_root = str(ROOT)
+momaslope_link_api = "reference/api.md" not in exclude_patterns
 
 # -- MyST --------------------------------------------------------------------------------------------------
 myst_enable_extensions = ["colon_fence", "deflist", "dollarmath", "amsmath", "attrs_inline"]

@@ -89,8 +89,9 @@ def inline(text: str, *, env=None) -> list[nodes.Node]:
                 if target.startswith("~"):
                     shown = shown.rsplit(".", 1)[-1]
                 target = target.lstrip("~")
-            reftype = {"func": "func", "meth": "meth", "class": "class", "mod": "mod", "data": "data",
-                       "attr": "attr", "exc": "exc", "obj": "obj"}.get(role)
+            reftype = role if role in ("func", "meth", "class", "mod", "data", "attr", "exc", "obj") else None
+            if env is not None and not _links_to_public_api(env, target):
+                reftype = None  # an internal name: shown as code, the site documents only momaslope.__all__
             if reftype is None or env is None:
                 result.append(nodes.literal(shown, shown))
             else:
@@ -104,6 +105,23 @@ def inline(text: str, *, env=None) -> list[nodes.Node]:
     if position < len(text):
         result.append(nodes.Text(text[position:]))
     return result
+
+
+def _links_to_public_api(env, target: str) -> bool:
+    """Whether ``target`` is documented on the API pages: a name of ``momaslope.__all__`` (by its public or its
+    defining module's path, or a member of one), and the API pages are in the build."""
+    if not env.config.momaslope_link_api:
+        return False
+    aliases = _aliases(env)
+    public = set(aliases.values())
+    return any(target == name or target.startswith(name + ".") for name in [*aliases, *public])
+
+
+def _aliases(env) -> dict[str, str]:
+    aliases = getattr(env, "momaslope_aliases", None)
+    if aliases is None:
+        aliases = env.momaslope_aliases = _public_aliases()
+    return aliases
 
 
 def paragraph(text: str, *, env=None) -> nodes.paragraph:
@@ -401,6 +419,8 @@ def lookup(data, path: str):
     picks the list item whose first element (a list) or whose ``name``/``label`` (a dict) is ``label``."""
     value = data
     walked = []
+    if not path.strip().strip("/"):
+        return value  # the document itself
     for part in path.strip().strip("/").split("/"):
         walked.append(part)
         if isinstance(value, list):
@@ -445,7 +465,7 @@ class JsonTable(SphinxDirective):
 
        .. json-table:: benchmarks/results/speed.json
           :header: quantity | wall time (s) | real-time factor
-          :formats: | .2f | .2f
+          :formats: - .2f .2f
           :caption: The 12 s paper run
 
           ANFC, RK4 | paper/anfc, rk4/wall_time_s | paper/anfc, rk4/real_time_factor
@@ -453,7 +473,8 @@ class JsonTable(SphinxDirective):
     The argument is a path relative to the repository root. Each content line is one row: the first cell is
     text, every other cell a key path (:func:`lookup`: ``a/b/0``, ``rows/@label/1``); a cell in double quotes
     is text. Or, with ``:records: rows`` and ``:columns: key | key``, one row per item of the list at that
-    path. ``:formats:`` are Python format specs per column. The caption names the file.
+    path. ``:formats:`` are Python format specs per column, separated by spaces (``-``: the default). The
+    caption names the file.
     """
 
     required_arguments = 1
@@ -472,8 +493,11 @@ class JsonTable(SphinxDirective):
             data = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise self.error(f"json-table: cannot read {relative}: {exc}") from None
+        if "header" not in self.options:
+            raise self.error(f"json-table {relative}: needs :header: (cells separated by |)")
         header = [cell.strip() for cell in self.options["header"].split("|")]
-        formats = [cell.strip() for cell in self.options.get("formats", "").split("|")]
+        # one Python format spec per column, separated by spaces; "-" for the default
+        formats = ["" if spec == "-" else spec for spec in self.options.get("formats", "").split()]
         formats += [""] * (len(header) - len(formats))
         rows = []
         try:
@@ -513,10 +537,42 @@ class JsonTable(SphinxDirective):
         return [table(header, rows, caption=caption, classes=["json-table"])]
 
 
+# ------------------------------------------------------------------------------------------------ layers
+
+
+def layer_order(root: Path) -> list[str]:
+    """``LAYERS`` of ``tests/test_layers.py`` (the one place the order is written), read without importing it."""
+    import ast
+    tree = ast.parse((root / "tests" / "test_layers.py").read_text(encoding="utf-8"))
+    for node in tree.body:
+        target = node.targets[0] if isinstance(node, ast.Assign) else getattr(node, "target", None)
+        if isinstance(target, ast.Name) and target.id == "LAYERS":
+            return list(ast.literal_eval(node.value))
+    raise LookupError("tests/test_layers.py has no LAYERS list")
+
+
+class PackageLayers(SphinxDirective):
+    """``.. package-layers::`` — the package's layers, lowest first, from ``tests/test_layers.py`` (which enforces
+    them), each with the first paragraph of its docstring."""
+
+    def run(self):
+        root = Path(self.config.momaslope_repo_root)
+        path = root / "tests" / "test_layers.py"
+        self.env.note_dependency(str(path))
+        rows = []
+        for index, layer in enumerate(layer_order(root)):
+            module = importlib.import_module(f"momaslope.{layer}")
+            doc = (module.__doc__ or "").strip().split("\n\n")[0]
+            name = f"momaslope/{layer}/" if hasattr(module, "__path__") else f"momaslope/{layer}.py"
+            rows.append([str(index + 1), nodes.literal(text=name), inline(" ".join(doc.split()))])
+        return [table(["", "layer", "what it holds (its docstring)"], rows, widths=[3, 20, 77],
+                      caption="Generated from tests/test_layers.py and the packages' docstrings")]
+
+
 # ------------------------------------------------------------------------------------------------ references
 
 
-def _public_aliases(app) -> dict[str, str]:
+def _public_aliases() -> dict[str, str]:
     """{defining module's path of a public object: ``momaslope.<name>``} for every name of ``momaslope.__all__``:
     docstrings cite the defining module (``momaslope.sim.scenario.Scenario``), the API pages document the
     public name (``momaslope.Scenario``)."""
@@ -546,9 +602,7 @@ def resolve_public_alias(app, env, node, contnode):
     if node.get("refdomain") != "py":
         return None
     target = node.get("reftarget", "")
-    aliases = app.env.momaslope_aliases if hasattr(app.env, "momaslope_aliases") else None
-    if aliases is None:
-        aliases = app.env.momaslope_aliases = _public_aliases(app)
+    aliases = _aliases(env)
     candidates = [target]
     module = node.get("py:module")
     if module and not target.startswith("momaslope"):
@@ -568,11 +622,22 @@ def resolve_public_alias(app, env, node, contnode):
     return None
 
 
+def drop_excluded_api_entry(app, docname, source):
+    """``source-read``: while the API page is out of the build (conf.py's TEMPORARY exclusion), take its entry
+    out of the reference toctree, where it would be a reference to an excluded document."""
+    if docname == "reference/index" and not app.config.momaslope_link_api:
+        source[0] = "\n".join(line for line in source[0].splitlines() if line.strip() != "api") + "\n"
+
+
 def setup(app):
     app.add_config_value("momaslope_repo_root", "..", "env")
+    # Whether the API pages are in the build (docstring roles in generated tables link there, else code).
+    app.add_config_value("momaslope_link_api", True, "env")
+    app.connect("source-read", drop_excluded_api_entry)
     app.add_directive("schema-tables", SchemaTables)
     app.add_directive("metric-keys", MetricKeys)
     app.add_directive("output-files", OutputFiles)
     app.add_directive("json-table", JsonTable)
+    app.add_directive("package-layers", PackageLayers)
     app.connect("missing-reference", resolve_public_alias)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
