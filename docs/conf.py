@@ -28,6 +28,8 @@ extensions = [
     "momaslope_docs",  # docs/_ext: schema tables, metrics keys, output files, tables from JSON files
 ]
 
+# Quotes and ellipses, not dashes: "--no-meshes" in the CLI's help must stay two hyphens.
+smartquotes_action = "qe"
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 exclude_patterns = [
@@ -38,13 +40,17 @@ exclude_patterns = [
     "auto_examples/*.json",
     "auto_examples/*.codeobj.json",
     "**/sg_execution_times.rst",
-    # TEMPORARY until the core API settles: the API page (reference/api.md and the pages autosummary generates
-    # for it) still has unresolved cross-references in src/ docstrings and signatures (public functions that
-    # take or return types outside momaslope.__all__, references to internal functions); they are listed in
-    # the docs report for the core's owners. Remove these two entries when `make docs` builds green with them.
-    "reference/api.md",
-    "reference/generated/*",
 ]
+# TEMPORARY until the core API settles: the API page (reference/api.md and the pages autosummary generates for
+# it) is out of the -W build, because src/ docstrings and signatures still have unresolved cross-references
+# (public functions that take or return types outside momaslope.__all__, references to internal functions);
+# they are listed in the docs report for the core's owners. `make docs SPHINXOPTS="-t api"` builds the site with
+# the API page to see what is left. Remove this block when that build is green.
+if not tags.has("api"):  # noqa: F821 (Sphinx provides `tags` to conf.py)
+    exclude_patterns += [
+        "reference/api.md",
+        "reference/generated/*",
+    ]
 templates_path = ["_templates"]
 momaslope_repo_root = str(ROOT)
 momaslope_link_api = "reference/api.md" not in exclude_patterns
@@ -74,7 +80,7 @@ nitpick_ignore_regex = [
     # NumPy and SciPy
     (r"py:.*", r"(np|numpy|scipy)(\..*)?|ndarray|ArrayLike|NDArray"),
     # pydantic (Scenario is a pydantic model), Pinocchio, MuJoCo, Dask/distributed, click, matplotlib
-    (r"py:.*", r"(pydantic|pinocchio|pin|mujoco|distributed|dask|click|matplotlib)(\..*)?"),
+    (r"py:.*", r"(pydantic|annotated_types|pinocchio|pin|mujoco|distributed|dask|click|matplotlib)(\..*)?"),
     (r"py:.*", r"(BaseModel|ConfigDict|FieldInfo|Client|LocalCluster|Figure|Axes)"),
 ]
 nitpicky = True

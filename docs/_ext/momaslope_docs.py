@@ -172,6 +172,7 @@ def table(header: list[str], rows: list[list], *, widths: list[int] | None = Non
 
 
 def section(title: str, ident: str, children: list[nodes.Node], *, literal_title: bool = True) -> nodes.section:
+    """A section with ``title`` (as code unless ``literal_title`` is false) and the id ``ident``."""
     node = nodes.section(ids=[ident], names=[ident])
     heading = nodes.title()
     heading += nodes.literal(title, title) if literal_title else nodes.Text(title)
@@ -245,22 +246,29 @@ class Schema:
         if "enum" in node or "const" in node:
             return {"string": "str", "integer": "int", "number": "float"}.get(kind, "value")
         if kind == "array":
-            items = node.get("items", {})
-            count = ""
-            low, high = node.get("minItems"), node.get("maxItems")
-            if low is not None and low == high:
-                count = f" ({low})"
-            elif low is not None and high is not None:
-                count = f" ({low}–{high})"
-            elif low is not None:
-                count = f" (≥ {low})"
-            return f"list of {self.type_text(items)}{count}"
+            counts, items = [], node
+            while items.get("type") == "array":  # nested lists: one count per level (3 × 3)
+                low, high = items.get("minItems"), items.get("maxItems")
+                if low is not None and low == high:
+                    counts.append(str(low))
+                elif low is not None and high is not None:
+                    counts.append(f"{low}–{high}")
+                elif low is not None:
+                    counts.append(f"≥ {low}")
+                else:
+                    counts.append("")
+                items = items.get("items", {})
+            shown = " × ".join(count for count in counts if count)
+            depth = "list of " * len(counts)
+            return f"{depth}{self.type_text(items)}" + (f" ({shown})" if shown else "")
         if kind == "object":
             inner = node.get("additionalProperties")
             return f"{{name: {self.type_text(inner)}}}" if isinstance(inner, dict) else "table"
         return {"number": "float", "integer": "int", "boolean": "bool", "string": "str", "null": "none"}.get(kind, str(kind))
 
     def bounds_text(self, node: dict) -> str:
+        if "minimum" in node and node.get("minimum") == node.get("maximum"):
+            return f"= {_number(node['minimum'])}"
         parts = []
         if "minimum" in node:
             parts.append(f"≥ {_number(node['minimum'])}")
@@ -274,28 +282,43 @@ class Schema:
             parts.append("not empty" if node["minLength"] == 1 else f"≥ {node['minLength']} characters")
         return ", ".join(parts)
 
-    def allowed_text(self, node: dict) -> str:
-        """Allowed values (enums, consts) or the range (bounds), also of list items and union branches."""
+    def allowed_nodes(self, node: dict) -> list[nodes.Node]:
+        """Allowed values (enums and consts, as code) or the range (bounds), also of list items, free tables'
+        values and union branches."""
         if "anyOf" in node:
-            texts = []
+            result: list[nodes.Node] = []
+            seen = []
             for item in node["anyOf"]:
                 if item.get("type") == "null":
                     continue
-                text = self.allowed_text(item)
-                if text and text not in texts:
-                    texts.append(text)
-            return "; ".join(texts)
-        if "enum" in node:
-            return " | ".join(json.dumps(value, ensure_ascii=False) for value in node["enum"])
-        if "const" in node:
-            return json.dumps(node["const"], ensure_ascii=False)
+                part = self.allowed_nodes(item)
+                text = "".join(child.astext() for child in part)
+                if part and text not in seen:
+                    if result:
+                        result.append(nodes.Text("; "))
+                    result.extend(part)
+                    seen.append(text)
+            return result
+        if "enum" in node or "const" in node:
+            values = node.get("enum", [node.get("const")])
+            result = []
+            for index, value in enumerate(values):
+                if index:
+                    result.append(nodes.Text(" | "))
+                result.append(nodes.literal(text=json.dumps(value, ensure_ascii=False)))
+            return result
+        inner = None
         if node.get("type") == "array" and isinstance(node.get("items"), dict):
-            inner = self.allowed_text(node["items"])
-            return f"each {inner}" if inner else ""
-        if node.get("type") == "object" and isinstance(node.get("additionalProperties"), dict):
-            inner = self.allowed_text(node["additionalProperties"])
-            return f"each {inner}" if inner else ""
-        return self.bounds_text(node)
+            inner = node["items"]
+        elif node.get("type") == "object" and isinstance(node.get("additionalProperties"), dict):
+            inner = node["additionalProperties"]
+        if inner is not None:
+            part = self.allowed_nodes(inner)
+            if part and isinstance(part[0], nodes.Text) and part[0].astext().startswith("each "):
+                return part  # a list of lists: "each" once
+            return [nodes.Text("each "), *part] if part else []
+        text = self.bounds_text(node)
+        return [nodes.Text(text)] if text else []
 
     # -- tables ------------------------------------------------------------------------------------
     def tables(self, model: dict, path: str, array: bool = False):
@@ -364,7 +387,7 @@ class SchemaTables(SphinxDirective):
             description = node.get("description", "")
             rows.append([nodes.literal(text=key), schema.type_text(node),
                          nodes.literal(text=default) if key not in required else nodes.emphasis(text=default),
-                         unit_of(key), schema.allowed_text(node), inline(" ".join(description.split()), env=self.env)])
+                         unit_of(key), schema.allowed_nodes(node), inline(" ".join(description.split()), env=self.env)])
         children: list[nodes.Node] = []
         if model.get("description"):
             for block in model["description"].split("\n\n"):
@@ -379,7 +402,7 @@ class SchemaTables(SphinxDirective):
                     para += nodes.Text(", ")
                 para += ref
             children.append(para)
-        return section(_header(path, array), _ident(prefix, path), children)
+        return section(_header(path, array), _ident(prefix, path), children, literal_title=bool(path))
 
 
 # ------------------------------------------------------------------------------------------------ catalogues
@@ -519,7 +542,7 @@ class JsonTable(SphinxDirective):
                     cells = [cell.strip() for cell in line.split("|")]
                     if len(cells) != len(header):
                         raise self.error(f"json-table: row {line!r} has {len(cells)} cells, the header {len(header)}")
-                    row = [cells[0]]
+                    row = [inline(cells[0], env=self.env)]
                     for cell, spec in zip(cells[1:], formats[1:]):
                         if len(cell) >= 2 and cell.startswith('"') and cell.endswith('"'):
                             row.append(cell[1:-1])

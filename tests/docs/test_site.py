@@ -1,0 +1,284 @@
+"""The built site (``make docs``): every page and example is there, the generated references hold every key the
+code declares, and the pages open in headless Chromium with their content and without JavaScript errors.
+
+Screenshots go to docs/_build/screenshots/ (look at them: they are what a reader sees).
+"""
+
+from __future__ import annotations
+
+import html
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ..viz import chromium
+from .conftest import DOCS, ROOT, SCREENSHOTS, SITE, built_page
+
+#: The API page is out of the build while conf.py's TEMPORARY exclusion holds (see conf.py); a build with
+#: ``-t api`` has it.
+API_EXCLUDED = (re.search(r'^\s*"reference/api\.md",', (DOCS / "conf.py").read_text(encoding="utf-8"), flags=re.M)
+                is not None and not (SITE / "reference" / "api.html").is_file())
+
+
+def text_of(page: Path) -> str:
+    """The page's visible text, roughly: tags dropped, entities decoded, whitespace collapsed."""
+    raw = page.read_text(encoding="utf-8")
+    raw = re.sub(r"<(script|style)\b.*?</\1>", " ", raw, flags=re.S)
+    return " ".join(html.unescape(re.sub(r"<[^>]+>", " ", raw)).split())
+
+
+def source_pages() -> list[str]:
+    """Every MyST page of docs/ as the path of its HTML page (the API page only when it is in the build)."""
+    pages = []
+    for path in sorted(DOCS.rglob("*.md")):
+        relative = path.relative_to(DOCS)
+        if relative.parts[0] in ("_build", "auto_examples", "_templates") or relative.name == "README.md":
+            continue
+        if API_EXCLUDED and relative.as_posix() == "reference/api.md":
+            continue
+        pages.append(relative.with_suffix(".html").as_posix())
+    return pages
+
+
+EXAMPLES = sorted(path.stem for path in (ROOT / "examples").glob("plot_*.py"))
+
+
+# ------------------------------------------------------------------------------------------------ static
+
+
+@pytest.mark.parametrize("page", source_pages())
+def test_every_page_is_built(page):
+    assert text_of(built_page(page)), page
+
+
+def test_there_is_a_gallery():
+    assert len(EXAMPLES) >= 10
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_every_example_ran_and_shows_its_figure(example):
+    page = built_page(f"auto_examples/{example}.html")
+    raw = page.read_text(encoding="utf-8")
+    figures = re.findall(rf'src="\.\./_images/(sphx_glr_{example}_\d+\.png)"', raw)
+    assert figures, f"{example}: no figure on its page"
+    for name in figures:
+        assert (SITE / "_images" / name).stat().st_size > 5000, f"{example}: figure {name} is (nearly) empty"
+    assert "Traceback (most recent call last)" not in raw, f"{example}: its page shows a traceback"
+    assert "Total running time of the script" in raw
+
+
+def _schema_keys(model, prefix: str = "") -> list[str]:
+    """Every dotted key path of a pydantic model's JSON schema (tables and their keys)."""
+    schema = model.model_json_schema()
+    defs = schema.get("$defs", {})
+
+    def resolve(node):
+        while "$ref" in node:
+            node = defs[node["$ref"].rsplit("/", 1)[-1]]
+        return node
+
+    keys = []
+
+    def walk(node, path):
+        for key, item in resolve(node).get("properties", {}).items():
+            keys.append(f"{path}{key}")
+            inner = item.get("items", item) if item.get("type") == "array" else item
+            inner = resolve(inner)
+            if inner.get("type") == "object" and "properties" in inner:
+                walk(inner, f"{path}{key}.")
+    walk(schema, prefix)
+    return keys
+
+
+def _sections(page: Path) -> dict[str, str]:
+    """{section title: its text} of a generated reference page (one section per TOML table)."""
+    raw = page.read_text(encoding="utf-8")
+    parts = re.split(r'<section id="[^"]*">\s*<h[2-4]>', raw)
+    sections = {}
+    for part in parts[1:]:
+        heading = re.split(r"</h[2-4]>", part, maxsplit=1)[0]
+        title = " ".join(html.unescape(re.sub(r"<[^>]+>", "", heading)).split()).rstrip("¶# ").strip()
+        sections[title] = " ".join(html.unescape(re.sub(r"<[^>]+>", " ", part)).split())
+    return sections
+
+
+def _assert_every_key_listed(model, page: Path, root: str = ""):
+    sections = _sections(page)
+    missing = []
+    for path in _schema_keys(model):
+        own = ".".join(part for part in (root, path) if part)
+        if f"[{own}]" in sections or f"[[{own}]]" in sections:
+            continue  # a table: its own section
+        table, _, key = path.rpartition(".")
+        full_table = ".".join(part for part in (root, table) if part)
+        titles = [f"[{full_table}]", f"[[{full_table}]]"] if full_table else ["top level"]
+        found = [title for title in titles if title in sections]
+        if not found or not re.search(rf"(^|\s){re.escape(key)}\s", sections[found[0]]):
+            missing.append(path)
+    assert not missing, f"{page.name}: keys of {model.__name__} not in their table: {missing}"
+
+
+def test_scenario_reference_lists_every_key_of_the_schema():
+    from momaslope.sim.scenario import Scenario
+    _assert_every_key_listed(Scenario, built_page("reference/scenario-file.html"))
+
+
+def test_robot_reference_lists_every_key_of_both_schemas():
+    from momaslope.robot.loader import _RobotSchema, _UrdfArmSchema
+    page = built_page("reference/robot-file.html")
+    _assert_every_key_listed(_RobotSchema, page)
+    _assert_every_key_listed(_UrdfArmSchema, page, root="arm")
+
+
+def test_reference_checker_can_fail():
+    """The key check above fails on a schema with a key the page does not have."""
+    from pydantic import BaseModel
+
+    class Extra(BaseModel):
+        no_such_key_s: float = 1.0
+
+    with pytest.raises(AssertionError, match="no_such_key_s"):
+        _assert_every_key_listed(Extra, built_page("reference/scenario-file.html"))
+
+
+def test_scenario_reference_shows_units_defaults_and_ranges():
+    sections = _sections(built_page("reference/scenario-file.html"))
+    top = sections["top level"]
+    assert re.search(r"slope_deg float 30\.0 deg ≥ 0, < 60", top), top
+    assert re.search(r"duration_s float 12\.0 s > 0, ≤ 3600", top), top
+    anfc = sections["[controller.anfc]"]
+    assert re.search(r'initialization str "evenly-spaced" "evenly-spaced" \| "experience" \| "reference"', anfc), anfc
+
+
+def test_metrics_reference_lists_every_metric_key():
+    from momaslope.analysis.metrics import METRIC_KEYS
+    text = text_of(built_page("reference/metrics.html"))
+    missing = [key.name for key in METRIC_KEYS if f" {key.name} " not in text]
+    assert not missing, missing
+
+
+def test_output_files_reference_lists_every_file():
+    from momaslope.runs.catalog import OUTPUT_FILES
+    text = text_of(built_page("reference/output-files.html"))
+    missing = [item.name for item in OUTPUT_FILES if f" {item.name} " not in text]
+    assert not missing, missing
+
+
+def test_cli_reference_documents_every_command_and_option():
+    import click
+    from momaslope.cli import cli
+    text = text_of(built_page("reference/cli.html"))
+    missing = []
+    for name, command in cli.commands.items():
+        if f"momaslope {name}" not in text:
+            missing.append(name)
+        for parameter in command.params:
+            if isinstance(parameter, click.Option) and not parameter.hidden:
+                missing += [f"{name} {option}" for option in parameter.opts if option not in text]
+    assert not missing, missing
+
+
+def test_layers_table_follows_the_layer_test():
+    from tests.test_layers import LAYERS
+    text = text_of(built_page("development/architecture.html"))
+    positions = [text.find(f"momaslope/{layer}") for layer in LAYERS]
+    assert -1 not in positions and positions == sorted(positions), list(zip(LAYERS, positions))
+
+
+def test_tables_from_files_name_their_files():
+    def names_file(text, name):
+        return re.search(rf"\(from\s+{re.escape(name)}\s*\)", text) is not None
+
+    text = text_of(built_page("explanations/performance.html"))
+    for name in ("benchmarks/results/speed.json", "benchmarks/results/batch.json", "benchmarks/results/long_run.json"):
+        assert names_file(text, name), name
+    assert names_file(text_of(built_page("guide/running.html")), "docs/_build/gallery-runs/paper-short/metrics.json")
+
+
+def test_mujoco_page_has_no_slip_figures_and_says_why():
+    text = text_of(built_page("guide/mujoco.html"))
+    assert "Slip figures: re-measured in issue 24" in text
+    for figure in ("7–17 mm/s", "105 / 118", "105 mm", "118 mm", "15 %", "−6.0 mm/s", "-6.0 mm/s"):
+        assert figure not in text, figure
+
+
+# ------------------------------------------------------------------------------------------------ in a browser
+
+
+def _require_chromium():
+    executable = chromium.chromium()
+    if executable is None or (shutil.which(executable) is None and not Path(executable).is_file()):
+        pytest.fail("chromium is required for the site's browser tests (apt-get install chromium; .ci/run installs "
+                    "it), or set MOMASLOPE_CHROMIUM", pytrace=False)
+
+
+def _open(page: Path, name: str, *, size=(1200, 900), budget_ms=4000, query="") -> tuple[str, str, Path]:
+    """(DOM, Chromium's log of the DOM run, screenshot) of a built page opened from disk."""
+    _require_chromium()
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    png = SCREENSHOTS / f"{name}.png"
+    url = page.resolve().as_uri() + query
+    started = [chromium.start(url, budget_ms=budget_ms), chromium.start(url, screenshot=png, size=size, budget_ms=budget_ms)]
+    (dom, log), (_, shot_log) = [chromium.finish(process, profile) for process, profile in started]
+    assert png.is_file(), f"no screenshot of {page.name}: {shot_log[-2000:]}"
+    return dom, log + shot_log, png
+
+
+def _pixels(png: Path) -> np.ndarray:
+    from PIL import Image
+    return np.asarray(Image.open(png).convert("RGB"), dtype=int)
+
+
+def test_index_in_chromium():
+    dom, log, png = _open(built_page("index.html"), "index")
+    assert chromium.console_errors(log) == []
+    assert "<title>momaslope" in dom
+    for link in ("install.html", "quickstart.html", "guide/index.html", "reference/cli.html", "auto_examples/index.html"):
+        assert f'href="{link}' in dom, link
+    image = _pixels(png)
+    assert image.std() > 20, "the index screenshot is blank"
+
+
+def test_gallery_page_with_its_animation_in_chromium():
+    page = built_page("auto_examples/plot_10_animation.html")
+    dom, log, png = _open(page, "gallery-animation", size=(1200, 1400), budget_ms=10000)
+    assert chromium.console_errors(log) == []
+    assert "The 3-D animation" in dom and "sphx-glr-single-img" in dom
+    frame = re.search(r'<iframe[^>]*src="([^"?]+)[^"]*"', dom)
+    assert frame, "the animation is not embedded"
+    embedded = (page.parent / frame.group(1)).resolve()
+    assert embedded.is_file(), f"the embedded animation {frame.group(1)} is not in the built site"
+    # The embedded file itself: it plays, without errors, and draws the robot (pixels that go when it is hidden).
+    inner, inner_log, with_robot = _open(embedded, "animation", size=(1000, 700), budget_ms=6000, query="?t=2.5")
+    assert chromium.console_errors(inner_log) == []
+    assert re.search(r'<div id="status"[^>]*>ready: \d+ frames</div>', inner), "the animation did not load"
+    _, _, without_robot = _open(embedded, "animation-no-robot", size=(1000, 700), budget_ms=6000, query="?t=2.5&robot=0")
+    robot_pixels = (np.abs(_pixels(with_robot) - _pixels(without_robot)).max(axis=2) > 40).sum()
+    assert robot_pixels > 3000, f"the robot covers only {robot_pixels} pixels"
+
+
+@pytest.mark.xfail(API_EXCLUDED, strict=True, reason="the API page is out of the build (conf.py: TEMPORARY until the "
+                                                     "core API settles); remove this mark with the exclusion")
+def test_api_page_of_slope_model_in_chromium():
+    page = built_page("reference/generated/momaslope.SlopeModel.html")
+    dom, log, _ = _open(page, "api-slope-model", size=(1200, 1400))
+    assert chromium.console_errors(log) == []
+    for member in ("mass_matrix", "coriolis_matrix", "gravity", "jacobian", "forward_dynamics", "task_space"):
+        assert f"momaslope.SlopeModel.{member}" in dom, member
+
+
+def test_javascript_errors_are_caught(tmp_path):
+    """The checks above can fail: a copy of the index with a script that raises is caught in Chromium's log."""
+    copy = tmp_path / "html"
+    shutil.copytree(SITE if (SITE / "index.html").is_file() else built_page("index.html").parent, copy,
+                    ignore=shutil.ignore_patterns("auto_examples", "_images", "animations", "_downloads"))
+    index = copy / "index.html"
+    index.write_text(index.read_text(encoding="utf-8").replace("</body>", "<script>no_such_function();</script></body>"),
+                     encoding="utf-8")
+    _require_chromium()
+    process, profile = chromium.start(index.resolve().as_uri())
+    _, log = chromium.finish(process, profile)
+    assert any("no_such_function" in line for line in chromium.console_errors(log)), log[-2000:]
