@@ -52,6 +52,28 @@ if not tags.has("api"):  # noqa: F821 (Sphinx provides `tags` to conf.py)
         "reference/generated/*",
     ]
 templates_path = ["_templates"]
+
+
+def _submodules() -> dict[str, list[str]]:
+    """{package: its public modules and subpackages} (a package's ``__all__`` lists names, not its modules)."""
+    import pkgutil
+    found: dict[str, list[str]] = {}
+
+    def walk(package: str, path):
+        found[package] = []
+        for info in pkgutil.iter_modules(path):
+            if info.name.startswith("_") or info.name == "data":
+                continue
+            name = f"{package}.{info.name}"
+            found[package].append(name)
+            if info.ispkg:
+                walk(name, [str(Path(path[0]) / info.name)])
+    walk("momaslope", momaslope.__path__)
+    return found
+
+
+# the module pages: every package's modules, and the names documented on the public API page left out
+autosummary_context = {"public": list(momaslope.__all__), "submodules": _submodules()}
 momaslope_repo_root = str(ROOT)
 momaslope_link_api = "reference/api.md" not in exclude_patterns
 
@@ -82,6 +104,11 @@ nitpick_ignore_regex = [
     # pydantic (Scenario is a pydantic model), Pinocchio, MuJoCo, Dask/distributed, click, matplotlib
     (r"py:.*", r"(pydantic|annotated_types|pinocchio|pin|mujoco|distributed|dask|click|matplotlib)(\..*)?"),
     (r"py:.*", r"(BaseModel|ConfigDict|FieldInfo|Client|LocalCluster|Figure|Axes)"),
+    # the constraint metadata pydantic and annotated_types put into the schemas' field annotations
+    (r"py:class", r"(AllowInfNan|Ge|Gt|Le|Lt|MinLen|MaxLen|Field|NoneType|Annotated)"),
+    # the schemas' own annotation aliases (module-level Annotated types, not documented objects)
+    (r"py:class", r"_?(Finite|NonNegative|Positive|Gain|NonNegativeGain|bounded|Inertia|PositiveInertia|Matrix3|"
+                  r"Length|Mass)"),
 ]
 nitpicky = True
 

@@ -127,10 +127,10 @@ def test_scenario_reference_lists_every_key_of_the_schema():
 
 
 def test_robot_reference_lists_every_key_of_both_schemas():
-    from momaslope.robot.loader import _RobotSchema, _UrdfArmSchema
+    from momaslope.robot.loader import RobotSchema, UrdfArmSchema
     page = built_page("reference/robot-file.html")
-    _assert_every_key_listed(_RobotSchema, page)
-    _assert_every_key_listed(_UrdfArmSchema, page, root="arm")
+    _assert_every_key_listed(RobotSchema, page)
+    _assert_every_key_listed(UrdfArmSchema, page, root="arm")
 
 
 def test_reference_checker_can_fail():

@@ -21,7 +21,8 @@ from ..errors import RobotFileError
 from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels, inertia_problem
 from .urdf import load_urdf_arm
 
-__all__ = ["load_robot", "builtin_robots", "robot_from_dict"]
+__all__ = ["load_robot", "builtin_robots", "robot_from_dict", "RobotSchema", "UrdfArmSchema", "PlatformSchema",
+           "WheelsSchema", "BodySchema", "ArmSchema", "LinkSchema", "RobotTable"]
 
 _DATA = "momaslope.robot.data"
 
@@ -40,7 +41,9 @@ Vector3 = Annotated[list[Length], Field(min_length=3, max_length=3)]
 Matrix3 = Annotated[list[Annotated[list[Inertia], Field(min_length=3, max_length=3)]], Field(min_length=3, max_length=3)]
 
 
-class _Strict(BaseModel):
+class RobotTable(BaseModel):
+    """A table of a robot file: strict (no coercion), unknown keys are errors."""
+
     model_config = ConfigDict(extra="forbid", strict=True)
 
 
@@ -51,7 +54,7 @@ def _check_inertia(matrix: list[list[float]]) -> list[list[float]]:
     return matrix
 
 
-class _BodySchema(_Strict):
+class BodySchema(RobotTable):
     mass_kg: Mass
     com_m: Vector3
     inertia_kgm2: Matrix3
@@ -59,24 +62,24 @@ class _BodySchema(_Strict):
     _inertia = field_validator("inertia_kgm2")(_check_inertia)
 
 
-class _WheelsSchema(_Strict):
+class WheelsSchema(RobotTable):
     mass_kg: Mass
     inertia_axle_kgm2: PositiveInertia
     inertia_diametral_kgm2: PositiveInertia
     torque_limit_nm: TorqueLimit
 
 
-class _PlatformSchema(_Strict):
+class PlatformSchema(RobotTable):
     wheel_radius_m: PositiveLength
     track_m: PositiveLength
     caster_offset_m: PositiveLength
     mount_forward_m: Length
     mount_height_m: Length
-    body: _BodySchema
-    wheels: _WheelsSchema
+    body: BodySchema
+    wheels: WheelsSchema
 
 
-class _LinkSchema(_Strict):
+class LinkSchema(RobotTable):
     d_m: Length
     a_m: Length
     alpha_deg: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)]
@@ -89,11 +92,11 @@ class _LinkSchema(_Strict):
     _inertia = field_validator("inertia_kgm2")(_check_inertia)
 
 
-class _ArmSchema(_Strict):
-    links: Annotated[list[_LinkSchema], Field(min_length=1)]
+class ArmSchema(RobotTable):
+    links: Annotated[list[LinkSchema], Field(min_length=1)]
 
 
-class _UrdfArmSchema(_Strict):
+class UrdfArmSchema(RobotTable):
     urdf: Annotated[str, Field(min_length=1)]
     base_link: Annotated[str, Field(min_length=1)]
     tip_link: Annotated[str, Field(min_length=1)]
@@ -105,19 +108,19 @@ class _UrdfArmSchema(_Strict):
     torque_limits_nm: dict[str, TorqueLimit] = {}
 
 
-class _RobotSchema(_Strict):
+class RobotSchema(RobotTable):
     schema_version: Annotated[int, Field(ge=1, le=1)] = 1
     name: Annotated[str, Field(min_length=1)]
     description: str = ""
-    platform: _PlatformSchema
-    arm: _ArmSchema
+    platform: PlatformSchema
+    arm: ArmSchema
 
 
-class _UrdfRobotSchema(_RobotSchema):
-    arm: _UrdfArmSchema
+class _UrdfRobotSchema(RobotSchema):
+    arm: UrdfArmSchema
 
 
-def _body(schema: _BodySchema | _LinkSchema) -> RigidBody:
+def _body(schema: BodySchema | LinkSchema) -> RigidBody:
     return RigidBody(mass=float(schema.mass_kg), com=np.array(schema.com_m, dtype=float),
                      inertia=np.array(schema.inertia_kgm2, dtype=float))
 
@@ -135,12 +138,12 @@ def robot_from_dict(data: dict, *, source: str = "<dict>", folder: Path | None =
     """
     urdf = isinstance(data, dict) and isinstance(data.get("arm"), dict) and "urdf" in data["arm"]
     try:
-        schema = (_UrdfRobotSchema if urdf else _RobotSchema).model_validate(data)
+        schema = (_UrdfRobotSchema if urdf else RobotSchema).model_validate(data)
     except ValidationError as exc:
-        raise RobotFileError(f"robot file {source}: {first_error(exc, _RobotSchema)}") from None
+        raise RobotFileError(f"robot file {source}: {first_error(exc, RobotSchema)}") from None
     platform = schema.platform
     body = _body(platform.body)
-    if isinstance(schema.arm, _UrdfArmSchema):
+    if isinstance(schema.arm, UrdfArmSchema):
         spec = schema.arm
         arm = load_urdf_arm(spec.urdf, robot_file=source, folder=folder, base_link=spec.base_link,
                                        tip_link=spec.tip_link, joints=spec.joints, locked_deg=spec.locked_deg,

@@ -25,7 +25,9 @@ from ..control.registry import PLUGIN, controller_names
 from .trajectory import TrajectoryParameters, TrajectoryTable
 
 __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
-           "apply_overrides", "parse_value", "as_scenario", "CONTROLLER_NAMES"]
+           "apply_overrides", "parse_value", "as_scenario", "CONTROLLER_NAMES", "Table", "ControllerSchema", "AnfcSchema",
+           "ComputedTorqueSchema", "SlidingModeSchema", "NullSpaceSchema", "DisturbancesSchema", "NoiseSchema",
+           "ForceSchema", "IntegrationSchema", "InitialSchema", "LimitsSchema", "MetricsSchema", "PayloadSchema"]
 
 _DATA = "momaslope.sim.data"
 #: The controllers a scenario can name (the registry's: :mod:`momaslope.control.registry`).
@@ -38,11 +40,13 @@ Gain = Union[Positive, Annotated[list[Positive], Field(min_length=1, max_length=
 NonNegativeGain = Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=6)]]
 
 
-class _Strict(BaseModel):
+class Table(BaseModel):
+    """A table of a scenario file: strict (no coercion), unknown keys are errors; the schema's base."""
+
     model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
 
 
-class AnfcSchema(_Strict):
+class AnfcSchema(Table):
     """``[controller.anfc]``: the neural-fuzzy system of eqs. (10), (14) and the laws (19)."""
 
     n_rules: Annotated[int, Field(ge=1, le=5000)] = 200
@@ -72,20 +76,20 @@ class AnfcSchema(_Strict):
         return value
 
 
-class ComputedTorqueSchema(_Strict):
+class ComputedTorqueSchema(Table):
     """``[controller.computed_torque]``: mass_scale multiplies every mass and inertia of the controller's model."""
 
     mass_scale: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 1.0
 
 
-class SlidingModeSchema(_Strict):
+class SlidingModeSchema(Table):
     """``[controller.sliding_mode]``: switching gain K_s and boundary layer Φ of the saturation."""
 
     switching_gain: NonNegative = 50.0
     boundary_layer: Positive = 2.0
 
 
-class NullSpaceSchema(_Strict):
+class NullSpaceSchema(Table):
     """``[controller.null_space]``: the self-motion torque of a redundant arm (n + 2 > 6), see
     :mod:`momaslope.control.null_space`: τ_N = Nᵀτ₀, τ₀ = k_tip∇m − k_slip∇μ_req − k_posture(q − q_p) − Dq̇."""
 
@@ -103,7 +107,7 @@ class NullSpaceSchema(_Strict):
     step_deg: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.005
 
 
-class ControllerSchema(_Strict):
+class ControllerSchema(Table):
     """``[controller]``: which controller, and the gains shared by the ANFC and the baselines (eqs. 11, 17)."""
 
     # a name of the controller registry (momaslope.control.registry); "plugin": a controller of your own
@@ -133,7 +137,7 @@ class ControllerSchema(_Strict):
         return value  # (kept with other names: compare and sweep vary controller.name over one scenario)
 
 
-class NoiseSchema(_Strict):
+class NoiseSchema(Table):
     """``[disturbances.noise]``: band-limited white noise torques, σ = √(P/T_s)."""
 
     enabled: bool = True
@@ -141,7 +145,7 @@ class NoiseSchema(_Strict):
     sample_time_s: Positive = 0.01
 
 
-class ForceSchema(_Strict):
+class ForceSchema(Table):
     """``[disturbances.force]``: a step force at the end-effector along B's axes (N), on from start_s."""
 
     enabled: bool = True
@@ -150,12 +154,14 @@ class ForceSchema(_Strict):
     stop_s: Union[Positive, None] = None
 
 
-class DisturbancesSchema(_Strict):
+class DisturbancesSchema(Table):
+    """``[disturbances]``: the noise torques and the external force of section 4."""
+
     noise: NoiseSchema = NoiseSchema()
     force: ForceSchema = ForceSchema()
 
 
-class IntegrationSchema(_Strict):
+class IntegrationSchema(Table):
     """``[integration]``: the plant's fixed-step integrator; a sampled controller (zero-order hold) or one
     inside the ODE."""
 
@@ -177,7 +183,7 @@ class IntegrationSchema(_Strict):
     plant: Literal["model", "mujoco"] = "model"
 
 
-class InitialSchema(_Strict):
+class InitialSchema(Table):
     """``[initial]``: the plant's start relative to the reference's start (zero = on the trajectory, at rest)."""
 
     platform_offset_m: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [0.0, 0.0]
@@ -185,7 +191,7 @@ class InitialSchema(_Strict):
     joint_offset_deg: Union[list[Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]], None] = None
 
 
-class LimitsSchema(_Strict):
+class LimitsSchema(Table):
     """``[limits]``: a run stops (numerical failure) when any is exceeded."""
 
     max_position_error_m: Positive = 1.0
@@ -193,7 +199,7 @@ class LimitsSchema(_Strict):
     max_jacobian_condition: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 1e6
 
 
-class PayloadSchema(_Strict):
+class PayloadSchema(Table):
     """``[payload]``: a point mass carried at the end-effector (COM in DH frame n), in the plant only unless
     ``known_to_controllers`` (then the computed-torque model and the ANFC's nominal prior include it)."""
 
@@ -202,7 +208,7 @@ class PayloadSchema(_Strict):
     known_to_controllers: bool = False
 
 
-class Ground(_Strict):
+class Ground(Table):
     """``[ground]``: the wheels' friction on the slope, and what a run does when a contact assumption breaks.
 
     ``friction`` is μ between the wheels and the slope (default 0.8: dry rubber on concrete, tabulated as
@@ -216,13 +222,13 @@ class Ground(_Strict):
     on_violation: Literal["report", "stop"] = "report"
 
 
-class MetricsSchema(_Strict):
+class MetricsSchema(Table):
     """``[metrics]``: how the summary judges the force-step recovery."""
 
     recovery_tolerance_mm: NonNegative = 1.0
 
 
-class Scenario(_Strict):
+class Scenario(Table):
     """A whole run. See ``momaslope/sim/data/paper.toml`` for every key with its justification."""
 
     schema_version: Annotated[int, Field(ge=1, le=1)] = 1

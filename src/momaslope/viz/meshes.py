@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MESH_FORMATS", "ThreeGeometry", "mesh_format", "mesh_geometry", "read_mesh_vertices"]
+__all__ = ["MESH_FORMATS", "ThreeGeometry", "MeshFile", "mesh_format", "mesh_geometry", "read_mesh_vertices"]
 
 #: File suffixes the viewer can draw, and meshcat's name of the format.
 MESH_FORMATS = {".dae": "dae", ".stl": "stl", ".obj": "obj"}
@@ -47,7 +47,7 @@ class ThreeGeometry:
         return self.uuid
 
 
-class _MeshFile(ThreeGeometry):
+class MeshFile(ThreeGeometry):
     """A meshcat ``_meshfile_geometry`` (the file's contents, parsed by three.js in the page)."""
 
     TYPE = "_meshfile_geometry"
@@ -60,7 +60,7 @@ class _MeshFile(ThreeGeometry):
         return {"format": self.format, "data": self.data}
 
 
-def mesh_geometry(path: str | Path) -> _MeshFile:
+def mesh_geometry(path: str | Path) -> MeshFile:
     """The meshcat geometry of a mesh file, its contents inlined (text for Collada/OBJ, bytes for STL).
 
     Raises
@@ -75,8 +75,8 @@ def mesh_geometry(path: str | Path) -> _MeshFile:
         import umsgpack
         from meshcat.geometry import threejs_type
         _, code = threejs_type(np.uint8)
-        return _MeshFile(umsgpack.Ext(code, Path(path).read_bytes()), fmt)
-    return _MeshFile(Path(path).read_text(encoding="utf-8", errors="replace"), fmt)
+        return MeshFile(umsgpack.Ext(code, Path(path).read_bytes()), fmt)
+    return MeshFile(Path(path).read_text(encoding="utf-8", errors="replace"), fmt)
 
 
 # ------------------------------------------------------------------------------------------ vertices
