@@ -1,6 +1,6 @@
 """Summary metrics of a run: tracking errors, force-step rejection, torques, limits, timing.
 
-Definitions (documented in the README as well):
+Definitions (the keys: :ref:`ref-metrics`):
 
 * position error ‖e_p‖ = ‖p − p_d‖ (mm); orientation error ‖e_o‖ = ‖(φ, θ, ψ) − (φ_d, θ_d, ψ_d)‖ with each
   component wrapped to (−180°, 180°] (deg); RMS over the logged samples, uniformly spaced in time;

@@ -4,7 +4,7 @@ The controller works in task space from kinematics only (Remark 2): x and ẋ co
 differential kinematics of the measured ζ, q̇ (``model.pose``, ``model.jacobian``); it never uses the model's
 dynamics. The law itself is the kernel :func:`~momaslope.control.law.control_step`, shared with the
 baselines and the compiled loop; this class holds the NFS and the multirate bookkeeping. The stable control
-period of these laws is discussed in the README (section "Reproducing the paper", finding 1).
+period of these laws is discussed in :ref:`explain-numerics`.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ so that τ_N acts only on the self-motion. Two projectors (``projector``):
   plant without an unknown payload). With a wrong M_q the leak into the task is J M̂_q⁻¹… ≠ 0, which the
   task-space law then rejects as a disturbance.
 - ``"kinematic"``: J⁺ = Jᵀ(JJᵀ)⁻¹ (no model at all). It annihilates task *velocities* of a velocity-level
-  command, not accelerations: τ_N then disturbs the task; the README measures how much.
+  command, not accelerations: τ_N then disturbs the task; :ref:`guide-redundant` measures how much.
 
 **Objectives** (τ₀ on the arm joints; all gradients at the current arm angles, quasi-static q̇ = q̈ = 0):
 

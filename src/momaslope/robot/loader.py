@@ -26,7 +26,7 @@ __all__ = ["load_robot", "builtin_robots", "robot_from_dict", "RobotSchema", "Ur
 
 _DATA = "momaslope.robot.data"
 
-# Plausibility ranges (README "Bad input, resource limits, …"): a mobile manipulator's bodies weigh 1 g to
+# Plausibility ranges (docs: guide-running): a mobile manipulator's bodies weigh 1 g to
 # 10 t, its lengths are within ±10 m (wheel radius, track and caster offset at least 1 mm), its inertias and
 # torque limits below 10⁴ kg·m² and 10⁵ N·m.
 MIN_MASS_KG, MAX_MASS_KG, MIN_LENGTH_M, MAX_LENGTH_M = 1e-3, 1e4, 1e-3, 10.0

@@ -57,7 +57,7 @@ class AnfcSchema(Table):
     inputs: Annotated[list[Literal.__getitem__(CHI_BLOCKS)], Field(min_length=1)] = list(DEFAULT_INPUTS)
     initialization: Literal["evenly-spaced", "experience", "reference"] = "evenly-spaced"
     chi_margin: NonNegative = 0.1
-    # the smallest range of an input of χ (its units: m, rad, m/s, ...) used to scale the widths (README "Does it learn?")
+    # the smallest range of an input of χ (its units: m, rad, m/s, ...) used to scale the widths (docs: explain-learning)
     chi_min_span: Positive = 1e-3
     g_lower: Union[Finite, list[Finite]] = -50.0
     g_upper: Union[Finite, list[Finite]] = 50.0

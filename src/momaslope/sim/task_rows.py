@@ -10,7 +10,7 @@ J_c must be well conditioned along the whole reference, which the 6 × (n + 2) J
   when J_c is singular along the reference;
 * :func:`sampling_limit_s` — the sampled controller's stability limit T_c < 2/λ_max(M̄⁻¹K_P) along the
   reference (M̄ the task inertia of eq. 9; 2·λ_min(M̄)/K_P for one gain), as measured for the paper scenario
-  (README "Stiffness").
+  (:ref:`explain-numerics`).
 """
 
 from __future__ import annotations

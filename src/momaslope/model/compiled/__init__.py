@@ -1,7 +1,7 @@
 """Numba kernels of the constrained plant, eqs. (1), (2), (5)–(7) of Liu & Li, for compiled simulation loops.
 
 Why: the paper scenario needs a control period of ~1e-5 s (1.2 million RK4 steps for 12 s); the Pinocchio path
-of :class:`~momaslope.model.SlopeModel` is dominated by Python overhead around small calls (README, "Speed"). The
+of :class:`~momaslope.model.SlopeModel` is dominated by Python overhead around small calls (:ref:`explain-performance`). The
 kernels here compute the same quantities from plain float64/int64 arrays and can be called from other
 ``@njit`` code without touching Python.
 
