@@ -2,7 +2,8 @@
 
 ``pip install momaslope`` installs the core (the model, the controllers, the compiled loop, scenarios, figures);
 the extras add ``mujoco`` (the second plant and its model check), ``batch`` (Dask: ``compare``, ``sweep``,
-``montecarlo`` on workers or a cluster) and ``viz`` (meshcat's three.js page and ffmpeg for the animation).
+``montecarlo`` on workers or a cluster), ``viz`` (meshcat's three.js page and ffmpeg for the animation) and
+``retime`` (toppra: time-optimal retiming under torque, friction and tip-over limits, ``momaslope retime``).
 :func:`require` raises :class:`MissingExtra` naming the extra to install; the command line prints it as one
 ``error:`` line with exit status 2.
 """
@@ -14,7 +15,8 @@ import importlib
 __all__ = ["MissingExtra", "EXTRAS", "require"]
 
 #: Each extra and the modules it provides.
-EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed"), "viz": ("meshcat", "imageio_ffmpeg")}
+EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed"), "viz": ("meshcat", "imageio_ffmpeg"),
+          "retime": ("toppra",)}
 
 
 class MissingExtra(ImportError):

@@ -1,0 +1,32 @@
+"""Record what an unchanged scenario gives (tests/sim/test_time_scaling.py holds later code to it bit for bit).
+
+Recorded at commit 44c7e1d, before ``[trajectory.time_scaling]`` existed:
+``.venv/bin/python tests/sim/data/record_unchanged.py`` writes ``unchanged.npz`` next to this file:
+the paper scenario's reference sampled every 0.1 s over its 12 s, and the columns of a 0.05 s run of
+``paper-tipping`` (whose reference moves from t = 0) on the compiled loop.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+import momaslope
+from momaslope.sim.build import build_run
+
+SAMPLE_TIMES = np.linspace(0.0, 12.0, 121)
+RUN = ["duration_s=0.05", "controller.anfc.n_rules=20", "disturbances.force.start_s=0.02",
+       'ground.on_violation="report"', "integration.log_period_s=0.001"]
+
+
+def record() -> dict:
+    setup = build_run(momaslope.load_scenario("paper"))
+    samples = setup.trajectory.sample(SAMPLE_TIMES)
+    arrays = {f"reference_{name}": getattr(samples, name) for name in
+              ("zeta", "qdot", "qddot", "pose", "velocity", "acceleration")}
+    result = momaslope.run_scenario(momaslope.load_scenario("paper-tipping", overrides=RUN))
+    arrays.update({f"run_{name}": values for name, values in result.columns.items()})
+    return arrays
+
+
+if __name__ == "__main__":
+    np.savez_compressed(Path(__file__).with_name("unchanged.npz"), **record())
