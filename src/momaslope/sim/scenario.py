@@ -22,7 +22,7 @@ from ..control.law import CHI_BLOCKS
 from ..control.anfc import DEFAULT_INPUTS
 from ..errors import ScenarioError
 from ..control.registry import PLUGIN, controller_names
-from .trajectory import TrajectoryParameters, TrajectoryTable
+from .trajectory import TrajectoryParameters, TrajectoryTable, timing_duration_problem
 
 __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
            "apply_overrides", "parse_value", "as_scenario", "CONTROLLER_NAMES", "Table", "ControllerSchema", "AnfcSchema",
@@ -263,6 +263,9 @@ class Scenario(Table):
         if self.integration.plant == "mujoco" and self.integration.mode != "sampled":
             raise ValueError("integration.mode must be \"sampled\" with integration.plant = \"mujoco\" (MuJoCo "
                              "integrates its own state; the controller cannot be inside its ODE)")
+        problem = timing_duration_problem(self.trajectory, self.duration_s)
+        if problem is not None:
+            raise ValueError(problem)
         if self.integration.mode == "continuous" and self.integration.method != "rk4":
             raise ValueError("integration.method must be \"rk4\" with integration.mode = \"continuous\" (the "
                              "controller's state is integrated with the plant by RK4)")

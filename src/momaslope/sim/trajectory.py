@@ -29,15 +29,16 @@ from dataclasses import dataclass
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..reference import Reference
 from .profiles import SmoothProfile
+from .time_scaling import TimeScaling, TimeScalingTable
 from ..model.compiled import CompiledModel
 from ..model.slope_model import SlopeModel
 
 __all__ = ["SmoothProfile", "TrajectoryTable", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory", "TrajectorySamples",
-           "paper_trajectory_parameters"]
+           "paper_trajectory_parameters", "timing_duration_problem"]
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(16)
 _MAX_PANEL_S = 0.25
@@ -72,6 +73,8 @@ class TrajectoryTable(BaseModel):
         A_i·e(t)·sin(2π f_i t + p_i) (deg, Hz, deg).
     joint_envelope_knots_s, joint_envelope : knots of the dimensionless envelope e(t) (s, 1), a
         :class:`SmoothProfile`, typically ramping 0 → 1 (and back to 0 to stop).
+    time_scaling : optional ``[trajectory.time_scaling]``, a :class:`~momaslope.sim.time_scaling.TimeScalingTable`:
+        the motion above is a path q_r(s), run along s(t) instead of s = t (``momaslope retime`` writes it).
 
     Every profile whose first value is 0 starts from rest (q̇ = q̈ = 0 at t = 0); one whose last value is 0
     before the end ends at rest. Tuples are accepted where lists are.
@@ -97,6 +100,8 @@ class TrajectoryTable(BaseModel):
     joint_phase_deg: list[_bounded(-360, 360)]
     joint_envelope_knots_s: Annotated[list[_NonNegative], Field(min_length=1)]
     joint_envelope: Annotated[list[_bounded(0, 1)], Field(min_length=1)]
+    # the motion above as a path q_r(s), run along s(t) (momaslope retime writes it; absent: s = t)
+    time_scaling: TimeScalingTable | None = None
 
     @field_validator("*", mode="before")
     @classmethod
@@ -135,11 +140,30 @@ _KNOTS_OF = {"speed_mps": "speed_knots_s", "yaw_rate_deg_s": "yaw_rate_knots_s",
              "joint_envelope": "joint_envelope_knots_s"}
 
 
+def timing_duration_problem(table: TrajectoryTable, duration_s: float) -> str | None:
+    """What is wrong with running ``table``'s motion for ``duration_s`` (s), or None: with a time scaling, the run
+    must not go past the table's last knot (it would run the path on at the last rate, a timing nobody wrote)."""
+    if table.time_scaling is None:
+        return None
+    timing = TimeScaling.from_table(table.time_scaling)
+    if duration_s > timing.duration_s * (1.0 + 1e-12):
+        return (f"duration_s ({duration_s:g}) must be at most {timing.duration_s!r}: at that run time "
+                f"trajectory.time_scaling reaches its last knot, path_time_s = {timing.path_end_s:g} s")
+    return None
+
+
 class TrajectoryParameters(TrajectoryTable):
     """A reference motion of the wheels and joints with its length: a :class:`TrajectoryTable` and
     ``duration_s`` (s, > 0), what :class:`TaskTrajectory` is built from (``Scenario.trajectory_parameters()``)."""
 
     duration_s: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+    @model_validator(mode="after")
+    def _timing_covers_the_run(self):
+        problem = timing_duration_problem(self, self.duration_s)
+        if problem is not None:
+            raise ValueError(problem)
+        return self
 
 
 def paper_trajectory_parameters() -> TrajectoryParameters:
@@ -176,6 +200,10 @@ def paper_trajectory_parameters() -> TrajectoryParameters:
 class WheelJointTrajectory:
     """q_r(t) = [φ_L, φ_R, q_1..q_n](t) and the platform pose ξ_r(t) it produces, for any t in the run.
 
+    The profiles describe a path q_r(s) in the motion's own time s (:meth:`path_state`). Without a time scaling
+    the run follows it as written, s = t; with one (``parameters.time_scaling``) it runs along s(t)
+    (:class:`~momaslope.sim.time_scaling.TimeScaling`, ``timing``): q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ² (:meth:`state`).
+
     Parameters
     ----------
     parameters : the motion (:class:`TrajectoryParameters`).
@@ -202,8 +230,11 @@ class WheelJointTrajectory:
         self._angular_frequency = 2.0 * np.pi * np.asarray(parameters.joint_frequency_hz)
         self._phase = np.radians(parameters.joint_phase_deg)
         self._wheel_sides = np.array([-0.5, 0.5]) * self.track  # φ_L, φ_R: (∫v ∓ (d_m/2)∫ω)/r_f
-        # Quadrature panels on [0, duration + overrun], breaking at every knot of v and ω.
+        self.timing = None if parameters.time_scaling is None else TimeScaling.from_table(parameters.time_scaling)
+        # Quadrature panels on [0, the path time reached at duration + overrun], breaking at every knot of v and ω.
         end = self.duration_s + OVERRUN_S
+        if self.timing is not None:
+            end = float(self.timing.path_time(end)[0])
         knots = np.concatenate([self.speed.times_s, self.yaw_rate.times_s])
         breaks = np.unique(np.concatenate([[0.0, end], knots[(knots > 0.0) & (knots < end)]]))
         edges = [breaks[:1]]
@@ -217,9 +248,13 @@ class WheelJointTrajectory:
     def __repr__(self) -> str:
         return f"WheelJointTrajectory(duration_s={self.duration_s:g}, n_joints={self.n_joints})"
 
+    def _path_times(self, t):
+        """The path time s at run times ``t`` (s = t without a time scaling)."""
+        return t if self.timing is None else self.timing.path_time(np.asarray(t, dtype=float))[0]
+
     def heading(self, t) -> np.ndarray:
-        """φ_m(t) = φ_m0 + ∫₀ᵗ ω (rad), the closed form of φ_m0 + (r_f/d_m)(φ_R − φ_L)."""
-        return self._heading0 + self.yaw_rate.integral(t)
+        """φ_m(t) = φ_m0 + ∫₀ˢ ω, s = s(t) (rad), the closed form of φ_m0 + (r_f/d_m)(φ_R − φ_L)."""
+        return self._heading0 + self.yaw_rate.integral(self._path_times(t))
 
     def _velocity_xy(self, t: np.ndarray) -> np.ndarray:
         speed = self.speed.evaluate(t)[0]
@@ -232,27 +267,51 @@ class WheelJointTrajectory:
         nodes = (0.5 * (start + stop))[:, None] + half[:, None] * _GAUSS_NODES[None, :]
         return half[:, None] * np.einsum("j,njk->nk", _GAUSS_WEIGHTS, self._velocity_xy(nodes))
 
-    def _check_times(self, t: np.ndarray) -> None:
-        if t.size and not (t.min() >= 0.0 and t.max() <= self._edges[-1]):  # also False for NaN
-            raise ValueError(f"trajectory time must be in [0, {self.duration_s:g}] s "
-                             f"(up to {OVERRUN_S:g} s past the end), got {t.min()!r}..{t.max()!r}")
+    def _check_times(self, t: np.ndarray, *, run_times: bool = True) -> None:
+        end = self.duration_s + OVERRUN_S if run_times else self._edges[-1]
+        if t.size and not (t.min() >= 0.0 and t.max() <= end):  # also False for NaN
+            if run_times:
+                raise ValueError(f"trajectory time must be in [0, {self.duration_s:g}] s "
+                                 f"(up to {OVERRUN_S:g} s past the end), got {t.min()!r}..{t.max()!r}")
+            raise ValueError(f"path time must be in [0, {self._edges[-1]:g}] s, got {t.min()!r}..{t.max()!r}")
 
     def position(self, t) -> np.ndarray:
         """(x_m, y_m)(t) (m), shape ``t.shape + (2,)``: the integral of eq. (4)'s rolling kinematics."""
+        if self.timing is None:
+            return self.path_position(t)
         t = np.asarray(t, dtype=float)
+        self._check_times(t.reshape(-1))
+        return self.path_position(self._path_times(t))
+
+    def path_position(self, s) -> np.ndarray:
+        """(x_m, y_m) (m) at path times ``s``, shape ``s.shape + (2,)`` (= :meth:`position` without a time scaling)."""
+        t = np.asarray(s, dtype=float)
         flat = t.reshape(-1)
-        self._check_times(flat)
+        self._check_times(flat, run_times=self.timing is None)
         panel = np.minimum(np.searchsorted(self._edges, flat, side="right") - 1, self._edges.size - 2)
         start = self._edges[panel]
         position = self._edge_position[panel] + self._quadrature(start, flat)
         return position.reshape(t.shape + (2,))
 
     def state(self, t):
-        """(ζ_r, q̇_r, q̈_r) at times ``t``: shapes ``t.shape + (n+5,)``, ``+ (n+2,)``, ``+ (n+2,)``.
+        """(ζ_r, q̇_r, q̈_r) at run times ``t``: shapes ``t.shape + (n+5,)``, ``+ (n+2,)``, ``+ (n+2,)``.
 
-        Wheels: φ_{R,L} = (∫v ± (d_m/2)∫ω)/r_f, starting at 0. Joints: q_i0 + A_i e(t) sin(2π f_i t + p_i).
+        Without a time scaling, :meth:`path_state` at s = t. With one, at s = s(t): q̇_r = q′ṡ, q̈_r = q′s̈ + q″ṡ².
         """
+        if self.timing is None:
+            return self.path_state(t)
         t = np.asarray(t, dtype=float)
+        self._check_times(t.reshape(-1))
+        s, rate, rate_change = (x[..., None] for x in self.timing.path_time(t))
+        zeta, q_s, q_ss = self.path_state(s[..., 0])
+        return zeta, q_s * rate, q_s * rate_change + q_ss * rate**2
+
+    def path_state(self, s):
+        """(ζ_r, dq_r/ds, d²q_r/ds²) at path times ``s`` (the motion as the profiles write it, s = its own time).
+
+        Wheels: φ_{R,L} = (∫v ± (d_m/2)∫ω)/r_f, starting at 0. Joints: q_i0 + A_i e(s) sin(2π f_i s + p_i).
+        """
+        t = np.asarray(s, dtype=float)
         sides = self._wheel_sides
         distance, speed, speed_rate, _ = (x[..., None] for x in self.speed.evaluate_with_integral(t))
         turned, yaw_rate, yaw_accel, _ = (x[..., None] for x in self.yaw_rate.evaluate_with_integral(t))
@@ -269,7 +328,7 @@ class WheelJointTrajectory:
         joint_accels = self._amplitude * (envelope_rate2 * sine + 2.0 * envelope_rate * omega * cosine
                                           - envelope * omega**2 * sine)
 
-        zeta = np.concatenate([self.position(t), self._heading0 + turned, wheels, joints], axis=-1)
+        zeta = np.concatenate([self.path_position(t), self._heading0 + turned, wheels, joints], axis=-1)
         qdot = np.concatenate([wheel_rates, joint_rates], axis=-1)
         qddot = np.concatenate([wheel_accels, joint_accels], axis=-1)
         return zeta, qdot, qddot
