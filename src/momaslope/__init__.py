@@ -31,6 +31,8 @@ _EXPORTS = {
     # studies
     "compare": "momaslope.runs.compare", "sweep": "momaslope.runs.sweep", "montecarlo": "momaslope.runs.montecarlo",
     "crosscheck": "momaslope.runs.crosscheck", "learning_trials": "momaslope.runs.learning",
+    "retime": "momaslope.runs.retime", "RetimeReport": "momaslope.runs.retime",
+    "retime_to_folder": "momaslope.runs.retime_output",
     "open_client": "momaslope.runs.batch", "check_model": "momaslope.analysis.model_checks",
     "animate_run": "momaslope.viz.animation",
     # controllers (eqs. 10-19) and their protocol
@@ -42,7 +44,7 @@ _EXPORTS = {
     "Reference": "momaslope.reference",
     # errors
     "ModelError": "momaslope.errors", "RobotFileError": "momaslope.errors", "ScenarioError": "momaslope.errors",
-    "SimulationDiverged": "momaslope.errors",
+    "SimulationDiverged": "momaslope.errors", "RetimeError": "momaslope.errors", "InfeasibleMotion": "momaslope.errors",
 }
 
 __all__ = list(_EXPORTS)

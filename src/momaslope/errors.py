@@ -1,7 +1,7 @@
 """Exceptions of momaslope, built on the built-ins so callers can catch either."""
 
-__all__ = ["RobotFileError", "ModelError", "ScenarioError", "SimulationDiverged", "SimulationInterrupted",
-           "RunInterrupted"]
+__all__ = ["RobotFileError", "ModelError", "ScenarioError", "RetimeError", "InfeasibleMotion", "SimulationDiverged",
+           "SimulationInterrupted", "RunInterrupted"]
 
 
 class RobotFileError(ValueError):
@@ -14,6 +14,24 @@ class ModelError(ValueError):
 
 class ScenarioError(ValueError):
     """A scenario file or override is malformed or out of range."""
+
+
+class RetimeError(ValueError):
+    """An option of a retiming is out of its range (the message names it and what is allowed)."""
+
+
+class InfeasibleMotion(RuntimeError):
+    """No timing of a motion keeps it within the limits: carries the binding limit and where on the path.
+
+    ``constraint`` names the limit (e.g. ``"friction (left wheel)"``), ``s_start``/``s_end`` the stretch of path
+    time (s of the motion as written) where it cannot be met.
+    """
+
+    def __init__(self, message: str, *, constraint: str, s_start: float, s_end: float):
+        super().__init__(message)
+        self.constraint = constraint
+        self.s_start = s_start
+        self.s_end = s_end
 
 
 class SimulationDiverged(RuntimeError):

@@ -1,7 +1,8 @@
 """The ``momaslope`` command line: thin glue over the library; every error is one ``error:`` line, exit 2.
 
 One module per group of commands (``model``: robots, check-model; ``runs``: scenarios, run, warm-up, check-step;
-``batch``: compare, sweep, montecarlo on Dask; ``animate``); each command parses its options, calls one library function and prints.
+``batch``: compare, sweep, montecarlo on Dask; ``animate``; ``retime``); each command parses its options, calls one
+library function and prints.
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from typing import Optional
 import click
 
 from .._extras import MissingExtra
-from ..errors import ModelError, RobotFileError, RunInterrupted, ScenarioError, signal_name
+from ..errors import ModelError, RetimeError, RobotFileError, RunInterrupted, ScenarioError, signal_name
 from ._common import UserError, cli
 
 __all__ = ["cli", "main"]
 
 #: Bad input, and a missing optional extra: one ``error:`` line, exit status 2.
-_USER_ERRORS = (RobotFileError, ModelError, ScenarioError, MissingExtra)
+_USER_ERRORS = (RobotFileError, ModelError, ScenarioError, RetimeError, MissingExtra)
 
 from . import model as _model_commands  # noqa: E402,F401  (registers the commands)
 from . import runs as _run_commands  # noqa: E402,F401
@@ -32,6 +33,7 @@ from . import stability as _stability_commands  # noqa: E402,F401
 from . import batch as _batch_commands  # noqa: E402,F401
 from . import robust as _robust_commands  # noqa: E402,F401
 from . import learn as _learn_commands  # noqa: E402,F401
+from . import retime as _retime_commands  # noqa: E402,F401
 
 
 def _one_line(text: str) -> str:

@@ -14,6 +14,7 @@ from .compare import COMPARISON, COMPARISON_PNG
 from .crosscheck import CROSSCHECK_CSV, CROSSCHECK_JSON, CROSSCHECK_PNG
 from .folders import ANIMATION, LOCK, METRICS, SCENARIO, TIMESERIES
 from .learning import LEARNING_CSV, LEARNING_PNG
+from .retime_output import RETIME_JSON, RETIME_PNG
 from .montecarlo import MONTECARLO_CSV, MONTECARLO_JSON, MONTECARLO_PNG, RUNS_CSV
 from .sweep import SWEEP_CSV, SWEEP_JSON, SWEEP_PNG
 
@@ -62,4 +63,10 @@ OUTPUT_FILES = (
     OutputFile(CROSSCHECK_PNG, "crosscheck", "study folder", "paths, slip and normal forces on both plants"),
     OutputFile(LEARNING_CSV, "learn", "study folder", "one row per trial: RMS and max position error, RMS ĝ − g"),
     OutputFile(LEARNING_PNG, "learn", "study folder", "the learning curve against the baselines' levels"),
+    OutputFile(SCENARIO, "retime", "retime folder", "the retimed scenario: the same [trajectory] with a "
+               "[trajectory.time_scaling] table, its duration the new one (momaslope run runs it)"),
+    OutputFile(RETIME_JSON, "retime", "retime folder", "duration_s, original_duration_s, binding (which limit binds "
+               "where: constraint, s_start, s_end), the limits, the segments and the planned margins"),
+    OutputFile(RETIME_PNG, "retime", "retime folder", "ṡ over s with each family's maximal velocity curve, and which "
+               "limit binds where"),
 )

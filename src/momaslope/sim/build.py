@@ -31,7 +31,7 @@ from .scenario import Scenario
 from .result import IntegrationMethod, SimulationMode, SimulationSettings
 from .trajectory import TaskTrajectory
 
-__all__ = ["RunSetup", "build_run", "nfs_design_inputs", "SamplingWarning"]
+__all__ = ["RunSetup", "build_run", "plant_robot", "nfs_design_inputs", "SamplingWarning"]
 
 
 class SamplingWarning(UserWarning):
@@ -172,6 +172,24 @@ def _with_null_space(scenario: Scenario, controller: Controller, model: SlopeMod
                                reference_joints=lambda t: trajectory.joint_state(min(t, trajectory_end))[:2])
 
 
+def plant_robot(scenario: Scenario) -> tuple[RobotDescription, RobotDescription]:
+    """(the robot as its file describes it, the robot the plant simulates: with ``[payload]`` if it has a mass).
+
+    Raises
+    ------
+    ScenarioError
+        If the robot cannot be loaded (naming the field ``robot``).
+    """
+    try:
+        described = load_robot(scenario.robot)
+    except ValueError as exc:
+        raise ScenarioError(f"field 'robot': {exc}") from None
+    payload = scenario.payload
+    if payload.mass_kg > 0:
+        return described, with_payload(described, payload.mass_kg, payload.com_m)
+    return described, described
+
+
 def build_run(scenario: Scenario, *, controller: Controller | None = None) -> RunSetup:
     """Build the plant, reference, controller, disturbances and settings of ``scenario``, and choose its engine.
 
@@ -187,17 +205,11 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
     """
     if scenario.integration.plant == "mujoco":  # before anything is built or written
         require("mujoco", "the MuJoCo plant (integration.plant = \"mujoco\")")
-    try:
-        robot = load_robot(scenario.robot)
-    except ValueError as exc:
-        raise ScenarioError(f"field 'robot': {exc}") from None
+    described, robot = plant_robot(scenario)
     payload = scenario.payload
     controller_model = None
-    if payload.mass_kg > 0:
-        described = robot
-        robot = with_payload(robot, payload.mass_kg, payload.com_m)
-        if not payload.known_to_controllers:  # same kinematics, dynamics without the payload
-            controller_model = SlopeModel(described, scenario.slope_deg)
+    if payload.mass_kg > 0 and not payload.known_to_controllers:  # same kinematics, dynamics without the payload
+        controller_model = SlopeModel(described, scenario.slope_deg)
     plant = SlopeModel(robot, scenario.slope_deg)
     controller_model = controller_model or plant
     n_q = plant.n_q

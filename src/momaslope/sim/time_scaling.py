@@ -6,17 +6,18 @@ configurations (the nonholonomic constraint eq. (3) holds for any timing, its ro
 rates) with q̇ = q′ṡ and q̈ = q′s̈ + q″ṡ², hence x_d(t) = x(ζ_r(s(t))), ẋ_d = J q′ṡ and
 ẍ_d = J(q′s̈ + q″ṡ²) + J̇q′ṡ by the chain rule.
 
-**The table.** Knots s_k (``path_time_s``, from 0, increasing strictly) and the path rate ṡ_k = ds/dt at each
-(``path_rate``, > 0; 1 runs the motion as written, 2 twice as fast). Between the knots ṡ² is the monotone
-piecewise-cubic Hermite interpolant (PCHIP, Fritsch–Carlson) of the ṡ_k² in s: it is C¹ in s and stays
-between its neighbouring knot values (so ṡ > 0 everywhere), hence s̈ = ½·d(ṡ²)/ds is continuous and s(t) is
-C²: ẍ_d stays continuous wherever the motion as written has it continuous. Past the last knot ṡ stays at its
-last value. The run time at s is t(s) = ∫₀ˢ dσ/ṡ(σ) (16-point Gauss–Legendre per knot interval); s(t) inverts
-it by safeguarded Newton steps.
+**The table.** Knots s_k (``path_time_s``, from 0, increasing strictly), the path rate ṡ_k = ds/dt at each
+(``path_rate``, > 0; 1 runs the motion as written, 2 twice as fast) and, optionally, the path acceleration
+s̈_k = dṡ/dt there (``path_rate_change_per_s``, 1/s). Between the knots ṡ² is the cubic Hermite interpolant in s
+of the values ṡ_k² and the slopes d(ṡ²)/ds = 2s̈_k; without s̈_k the slopes are PCHIP's (Fritsch–Carlson), so ṡ²
+stays between its neighbouring knot values. Either way ṡ² is C¹ in s, hence s̈ = ½·d(ṡ²)/ds is continuous and
+s(t) is C²: ẍ_d stays continuous wherever the motion as written has it continuous. ṡ² must stay > 0 between the
+knots (checked). Past the last knot ṡ stays at its last value. The run time at s is t(s) = ∫₀ˢ dσ/ṡ(σ)
+(16-point Gauss–Legendre per knot interval); s(t) inverts it by safeguarded Newton steps.
 
 Why ṡ² over s rather than s over t: it is the variable in which TOPP-RA solves (linear between its grid
-points) and in which monotonicity is a plain positivity condition on the knot values; a user can write
-``path_time_s = [0, 12]``, ``path_rate = [2, 2]`` to run a 12 s motion in 6 s.
+points, so its solution is exact in this form) and in which monotonicity is a positivity condition; a user can
+write ``path_time_s = [0, 12]``, ``path_rate = [2, 2]`` to run a 12 s motion in 6 s.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import math
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from scipy.interpolate import PchipInterpolator
 
 __all__ = ["TimeScalingTable", "TimeScaling", "MAX_PATH_RATE", "MIN_PATH_KNOT_SPACING_S"]
@@ -59,8 +60,10 @@ class TimeScalingTable(BaseModel):
     path_time_s: Annotated[list[Annotated[float, Field(ge=0, allow_inf_nan=False)]], Field(min_length=2)]
     path_rate: Annotated[list[Annotated[float, Field(gt=0, le=MAX_PATH_RATE, allow_inf_nan=False)]],
                          Field(min_length=2)]
+    # s̈ = dṡ/dt at each knot (1/s); absent: PCHIP slopes
+    path_rate_change_per_s: Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=2)] | None = None
 
-    @field_validator("path_time_s", "path_rate", mode="before")
+    @field_validator("path_time_s", "path_rate", "path_rate_change_per_s", mode="before")
     @classmethod
     def _tuples_as_lists(cls, value):
         return list(value) if isinstance(value, tuple) else value
@@ -75,13 +78,19 @@ class TimeScalingTable(BaseModel):
             raise ValueError(f"must increase strictly, by at least {MIN_PATH_KNOT_SPACING_S:g} s per knot")
         return value
 
-    @field_validator("path_rate")
+    @field_validator("path_rate", "path_rate_change_per_s")
     @classmethod
     def _one_per_knot(cls, value, info):
         knots = info.data.get("path_time_s")
-        if knots is not None and len(value) != len(knots):
+        if value is not None and knots is not None and len(value) != len(knots):
             raise ValueError(f"must hold {len(knots)} numbers (one per knot of path_time_s), got {len(value)}")
         return value
+
+    @model_validator(mode="after")
+    def _positive_between_knots(self):
+        if self.path_rate_change_per_s is not None:
+            TimeScaling.from_table(self)  # ValueError naming the interval where ṡ² would not stay > 0
+        return self
 
 
 class TimeScaling:
@@ -89,15 +98,24 @@ class TimeScaling:
 
     Parameters
     ----------
-    path_time_s : (K,) knots of s (s); path_rate : (K,) ṡ at the knots (1). As in the table (validated there).
+    path_time_s : (K,) knots of s (s); path_rate : (K,) ṡ at the knots (1); path_rate_change_per_s : optional (K,)
+        s̈ at the knots (1/s). As in the table (validated there).
+
+    Raises
+    ------
+    ValueError
+        If ṡ² given with its slopes would not stay > 0 between two knots.
     """
 
-    def __init__(self, path_time_s, path_rate):
+    def __init__(self, path_time_s, path_rate, path_rate_change_per_s=None):
         self.knots = np.asarray(path_time_s, dtype=float)
         self.rates = np.asarray(path_rate, dtype=float)
         self.path_end_s = float(self.knots[-1])
-        # ṡ² on knot interval k as the cubic Σ_j c[k, j]·(s − s_k)^(3−j): scipy's PCHIP (Fritsch–Carlson) slopes.
-        self._coefficients = np.ascontiguousarray(PchipInterpolator(self.knots, self.rates**2).c.T)
+        # ṡ² on knot interval k as the cubic Σ_j c[k, j]·(s − s_k)^(3−j): Hermite with slopes 2s̈_k, or PCHIP's.
+        if path_rate_change_per_s is None:
+            self._coefficients = np.ascontiguousarray(PchipInterpolator(self.knots, self.rates**2).c.T)
+        else:
+            self._coefficients = _hermite(self.knots, self.rates**2, 2.0 * np.asarray(path_rate_change_per_s, float))
         self._elapsed_knots = self._elapsed(np.arange(self.knots.size - 1), self.knots[1:])
         self._knot_times = np.concatenate([[0.0], np.cumsum(self._elapsed_knots)])
         #: t at the last knot (s): the run time the table covers.
@@ -106,7 +124,7 @@ class TimeScaling:
 
     @classmethod
     def from_table(cls, table: TimeScalingTable) -> "TimeScaling":
-        return cls(table.path_time_s, table.path_rate)
+        return cls(table.path_time_s, table.path_rate, table.path_rate_change_per_s)
 
     def __repr__(self) -> str:
         return f"TimeScaling({self.knots.size} knots, path {self.path_end_s:g} s in {self.duration_s:g} s)"
@@ -198,3 +216,23 @@ class TimeScaling:
         local = s - knot
         slope = (3.0 * c0 * local + 2.0 * c1) * local + c2 if s < self.path_end_s else 0.0
         return s, math.sqrt(squared(local)), 0.5 * slope
+
+
+def _hermite(knots: np.ndarray, values: np.ndarray, slopes: np.ndarray) -> np.ndarray:
+    """(K−1, 4) coefficients [c3, c2, c1, c0] of the cubic Hermite pieces through ``values`` with ``slopes``, in the
+    local variable s − s_k; ValueError if a piece is not > 0 on its interval."""
+    width = np.diff(knots)
+    secant = np.diff(values) / width
+    c2 = (3.0 * secant - 2.0 * slopes[:-1] - slopes[1:]) / width
+    c3 = (slopes[:-1] + slopes[1:] - 2.0 * secant) / width**2
+    coefficients = np.column_stack([c3, c2, slopes[:-1], values[:-1]])
+    for k in range(width.size):  # the smallest value of each piece: at its ends or where its slope vanishes
+        c3k, c2k, c1k, c0k = coefficients[k]
+        candidates = [0.0, width[k]]
+        roots = np.roots([3.0 * c3k, 2.0 * c2k, c1k]) if abs(c3k) + abs(c2k) > 0 else []
+        candidates += [float(r.real) for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and 0 < r.real < width[k]]
+        lowest = min(((c3k * x + c2k) * x + c1k) * x + c0k for x in candidates)
+        if not lowest > 0.0:
+            raise ValueError(f"path_rate and path_rate_change_per_s make ṡ² reach {lowest:.3g} <= 0 between the knots "
+                             f"path_time_s = {knots[k]:g} and {knots[k + 1]:g} s: the motion would stop or reverse")
+    return np.ascontiguousarray(coefficients)

@@ -248,6 +248,38 @@ class WheelJointTrajectory:
     def __repr__(self) -> str:
         return f"WheelJointTrajectory(duration_s={self.duration_s:g}, n_joints={self.n_joints})"
 
+    def rest_intervals(self, end_s: float) -> list[tuple[float, float]]:
+        """The intervals of path time in [0, ``end_s``] on which the motion stands still (q′ ≡ 0), merged.
+
+        Exact, from the profiles' knots: between two neighbouring knots (of v, ω and e together) every profile is one
+        smooth step, so v ≡ 0 there iff it is 0 at both ends, likewise ω, and joint i stands iff A_i = 0, e ≡ 0, or
+        e is constant and f_i = 0.
+        """
+        knots = np.concatenate([self.speed.times_s, self.yaw_rate.times_s, self.envelope.times_s])
+        breaks = np.unique(np.concatenate([[0.0, end_s], knots[(knots > 0.0) & (knots < end_s)]]))
+        start, stop = breaks[:-1], breaks[1:]
+
+        def zero(profile):
+            return (profile.evaluate(start)[0] == 0.0) & (profile.evaluate(stop)[0] == 0.0)
+
+        envelope_start, envelope_stop = self.envelope.evaluate(start)[0], self.envelope.evaluate(stop)[0]
+        still_envelope = (envelope_start == 0.0) & (envelope_stop == 0.0)
+        constant_envelope = envelope_start == envelope_stop
+        joints_still = np.ones(start.size, dtype=bool)
+        for amplitude, frequency in zip(self._amplitude, self._angular_frequency):
+            if amplitude != 0.0:
+                joints_still &= still_envelope | (constant_envelope & (frequency == 0.0))
+        still = zero(self.speed) & zero(self.yaw_rate) & joints_still
+        intervals: list[tuple[float, float]] = []
+        for a, b, standing in zip(start.tolist(), stop.tolist(), still.tolist()):
+            if not standing:
+                continue
+            if intervals and intervals[-1][1] == a:
+                intervals[-1] = (intervals[-1][0], b)
+            else:
+                intervals.append((a, b))
+        return intervals
+
     def _path_times(self, t):
         """The path time s at run times ``t`` (s = t without a time scaling)."""
         return t if self.timing is None else self.timing.path_time(np.asarray(t, dtype=float))[0]
