@@ -16,13 +16,16 @@ Near a rest the path barely moves (q′ → 0 where the smooth steps start) and 
 
 **Where the motion stands still** (q′ ≡ 0 between the profiles' knots, e.g. the paper's first 2 s) the timing is
 kept (ṡ = 1) and the limits are checked at rest, exactly: if they fail there no timing helps
-(:class:`~momaslope.errors.InfeasibleMotion`). A moving stretch starts and ends at ṡ = 1 where it meets one (ṡ is
-continuous), and ends free at the end of the run.
+(:class:`~momaslope.errors.InfeasibleMotion`). A moving stretch starts at ṡ = 1, ends at ṡ = 1 where it meets a
+standing one (ṡ is continuous) and ends free at the end of the run.
 
-**The timing that runs.** The table holds ṡ at every grid point and ṡ² is PCHIP between them, so s̈ is continuous.
-At a grid point that s̈ lies between TOPP-RA's s̈ of the two neighbouring stages, both of which the interpolation
-scheme holds feasible there with that ṡ², so by the convexity of the limits in (s̈, ṡ²) the timing that runs keeps
-them at every grid point; between grid points it is as good as TOPP-RA's own timing, up to the grid's resolution.
+**The timing that runs.** TOPP-RA's s̈ is constant per stage and jumps at the grid points, which would make ẍ_d jump.
+The table (knots of ṡ and s̈, ṡ² cubic Hermite between them) replaces each jump by a linear ramp of s̈ in s across
+the grid point (:data:`BLEND`: by default s̈ is piecewise linear through each stage's value at the stage's middle),
+keeping ṡ² exactly TOPP-RA's at the stages' middles. Near a grid point s_i that s̈ lies between the s̈ of the two
+stages next to it, both of which toppra's interpolation scheme holds feasible at s_i with its ṡ², and ṡ² stays within
+Δ·|Δs̈|/4 of it; by the convexity of the limits in (s̈, ṡ²) the timing that runs keeps them up to the grid's
+resolution.
 ``planned`` in the report measures it at every grid point and half-way between: the worst friction demand, normal
 forces, ZMP margin and torque use a run should see if it tracked the reference exactly.
 
@@ -71,8 +74,9 @@ class Binding:
 class RetimeReport:
     """A retiming: the retimed scenario, both durations, which limit binds where, and the curves of its figure.
 
-    ``grid_s`` (N,) the knots over the whole motion (path time), ``rate`` ṡ and ``rate_change`` s̈ of the timing that
-    runs there, ``labels`` the binding limit at each; ``limit_curves`` {family: (N,) the largest ṡ that family allows
+    ``grid_s`` (N,) TOPP-RA's grid over the whole motion (path time; a standing stretch by its ends), ``rate`` ṡ and
+    ``rate_change`` s̈ of the timing that runs there, ``solver_rate`` TOPP-RA's own ṡ (they differ only inside the
+    blends of s̈, :func:`_blended_knots`), ``labels`` the binding limit at each; ``limit_curves`` {family: (N,) the largest ṡ that family allows
     at each knot (its maximal velocity curve; NaN where the motion stands, inf where it sets no bound)};
     ``controllable`` (N,) the largest ṡ from which the rest of the stretch keeps every limit; ``segments`` the
     stretches (standing or moving) in path and run time; ``planned`` the worst friction demand, normal forces, ZMP
@@ -87,6 +91,7 @@ class RetimeReport:
     grid_s: np.ndarray
     rate: np.ndarray
     rate_change: np.ndarray
+    solver_rate: np.ndarray
     labels: list[str]
     limit_curves: dict[str, np.ndarray]
     controllable: np.ndarray
@@ -243,13 +248,15 @@ def retime(scenario: Scenario | str, *, friction_margin: float | None = 0.1, min
     pieces, edges = [], sorted({0.0, length, *(x for interval in rests for x in interval)})
     for a, b in zip(edges[:-1], edges[1:]):
         pieces.append((a, b, not any(r0 <= a and b <= r1 for r0, r1 in rests)))
-    knots, rates, changes, grid, labels_all, stretches, segments = [], [], [], [], [], [], []
+    knots, rates, changes, grid, solver_rate, labels_all, stretches, segments = [], [], [], [], [], [], [], []
+    binding: list[Binding] = []
     t_start = 0.0
     for index, (a, b, moving) in enumerate(pieces):
         if not moving:
             check_standing(ctx, a, b, t_start)
             table_part = (np.array([a, b]), np.ones(2), np.zeros(2))
-            segment_grid, segment_labels = np.array([a, b]), [STANDING, STANDING]
+            segment_grid, segment_labels, segment_rate = np.array([a, b]), [STANDING, STANDING], np.ones(2)
+            binding.append(Binding(STANDING, a, b))
             duration = b - a
         else:
             last = index == len(pieces) - 1
@@ -257,13 +264,15 @@ def retime(scenario: Scenario | str, *, friction_margin: float | None = 0.1, min
             _no_stop(stretch)
             stretches.append(stretch)
             table_part = _blended_knots(stretch, rest_start=index > 0, rest_end=not last)
-            segment_grid, segment_labels = stretch.grid, stretch.labels
+            segment_grid, segment_labels, segment_rate = stretch.grid, stretch.labels, stretch.rate
+            binding += _stretches_of(stretch.grid, stretch.labels)
             duration = stretch.duration_s
         start = 1 if knots and knots[-1] == table_part[0][0] else 0
         for into, values in zip((knots, rates, changes), table_part):
             into += values[start:].tolist()
         start = 1 if grid and grid[-1] == segment_grid[0] else 0
         grid += segment_grid[start:].tolist()
+        solver_rate += segment_rate[start:].tolist()
         labels_all += segment_labels[start:]
         segments.append({"s_start": a, "s_end": b, "moving": moving,
                          "passes": stretches[-1].passes if moving else 0})
@@ -288,14 +297,16 @@ def retime(scenario: Scenario | str, *, friction_margin: float | None = 0.1, min
     for family in {name for stretch in stretches for name in stretch.curves}:
         curves[family] = _on_grid(grid, [(s.grid, s.curves.get(family)) for s in stretches])
     return RetimeReport(scenario=retimed, original=scenario, duration_s=duration,
-                        original_duration_s=scenario.duration_s, binding=_stretches_of(grid, labels_all),
-                        grid_s=grid, rate=np.sqrt(squared), rate_change=0.5 * slope, labels=labels_all,
+                        original_duration_s=scenario.duration_s, binding=binding,
+                        grid_s=grid, rate=np.sqrt(squared), rate_change=0.5 * slope, solver_rate=np.asarray(solver_rate),
+                        labels=labels_all,
                         limit_curves=curves, controllable=_on_grid(grid, [(s.grid, s.controllable) for s in stretches]),
                         segments=segments, planned=planned, limits={k: v for k, v in summary.items() if k != "text"})
 
 
-#: Each grid point's switch of s̈ between TOPP-RA's stages is blended over this share of a stage, centred on it.
-BLEND = 0.5
+#: Each grid point's switch of s̈ between TOPP-RA's stages is blended over this share of a stage, centred on it (1:
+#: the blends touch, and s̈ is piecewise linear in s through each stage's s̈ at the stage's middle).
+BLEND = 1.0
 _END_RAMP = 1e-3  # next to a rest, the ramp from s̈ = 0 takes this share of the first (last) stage
 
 
@@ -325,7 +336,9 @@ def _blended_knots(stretch: Stretch, *, rest_start: bool, rest_end: bool):
         start = x[i] - (2.0 * left * before[i] if i < last else left * (before[i] + after[i]))
         knots.append(s - left), values.append(start), slopes.append(before[i])
         knots.append(s + right), values.append(start + (left + right) * (before[i] + after[i])), slopes.append(after[i])
-    return np.array(knots), np.sqrt(np.array(values)), np.array(slopes)
+    knots, values, slopes = np.array(knots), np.array(values), np.array(slopes)
+    keep = np.concatenate([[True], np.diff(knots) > 1e-12 * max(1.0, abs(knots[-1]))])  # blends that touch share a knot
+    return knots[keep], np.sqrt(values[keep]), slopes[keep]
 
 
 def _no_stop(stretch: Stretch) -> None:

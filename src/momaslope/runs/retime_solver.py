@@ -24,12 +24,15 @@ from ..model.path_constraints import (ROW_FAMILIES, PathForces, PathLimits, cons
 from ..sim.trajectory import WheelJointTrajectory
 
 __all__ = ["RetimeContext", "Stretch", "solve_stretch", "check_standing", "limit_label", "toppra_types",
-           "PATH_RATE", "VELOCITY", "PASSES"]
+           "PATH_RATE", "VELOCITY", "PASSES", "RAMP_S"]
 
 #: How the report names the rate bound and the velocity limits.
 PATH_RATE, VELOCITY = "path rate (max_rate)", "velocity"
 #: Most passes per stretch (force step placement and the split of the friction cones).
 PASSES = 6
+#: With ``max_rate``, |s̈| ≤ max_rate²/(2·RAMP_S): ṡ may go from 0 to max_rate within this much of the path (s). Near
+#: a rest nothing else bounds s̈ (q′ = 0 there), and TOPP-RA's grid would otherwise let ṡ jump and crash there.
+RAMP_S = 0.1
 _ACTIVE = 1e-3  # a row binds where it is within this fraction of its own size of its limit
 _UNBOUNDED_X = 1e4  # toppra's bound on ṡ² where no limit sets one (toppra.constants.CVXPY_MAXX)
 _SHARE_GROWTH, _SHARE_FLOOR = 1.02, 0.002  # the next pass's β from this pass's lateral demand
@@ -105,14 +108,14 @@ def toppra_types():
             return a, b, c, F, g, None, None
 
     class Bounds(LinearConstraint):
-        """Bounds on x = ṡ² at the grid points (the velocity limits and ``max_rate``)."""
+        """Bounds on u = s̈ and x = ṡ² at the grid points (the velocity limits and ``max_rate``)."""
 
-        def __init__(self, xbound):
+        def __init__(self, ubound, xbound):
             super().__init__()
-            self.xbound = xbound
+            self.ubound, self.xbound = ubound, xbound
 
         def compute_constraint_params(self, path, gridpoints):
-            return None, None, None, None, None, None, self.xbound
+            return None, None, None, None, None, self.ubound, self.xbound
 
     class Path(toppra.interpolator.AbstractGeometricPath):
         """The reference's wheel-joint path q_r(s) on [start, stop] (toppra evaluates it only for its own uses)."""
@@ -207,8 +210,10 @@ def solve_stretch(ctx: RetimeContext, start: float, stop: float, t_start: float,
                   free_end: bool, grid_step: float) -> Stretch:
     """The fastest timing of the moving stretch [start, stop] of path time, starting at run time ``t_start``.
 
-    ``rest_start``: it follows a stretch that stands still (ṡ = 1 there); else it starts the motion (ṡ free if the
-    path starts at rest, 1 if it starts moving). ``free_end``: it ends the run (ṡ free), else ṡ = 1 at its end.
+    It starts at ṡ = 1 (the motion as written: where it follows a stretch that stands still or starts from rest,
+    q′ = 0 and ṡ hardly matters; where the motion starts moving at s = 0, its first velocity is kept). ``free_end``:
+    it ends the run (ṡ free), else it meets a stretch that stands still (ṡ = 1 at its end). ``rest_start`` is
+    whether it follows a standing stretch (the table's s̈ then ramps from 0).
 
     Raises
     ------
@@ -223,6 +228,7 @@ def solve_stretch(ctx: RetimeContext, start: float, stop: float, t_start: float,
     if ctx.velocities is not None:
         upper = np.minimum(upper, [velocity_bound(row, ctx.velocities) for row in q_s])
     xbound = np.column_stack([np.zeros(grid.size), upper])
+    ubound = np.tile([-1.0, 1.0], (grid.size, 1)) * ctx.max_rate ** 2 / (2.0 * RAMP_S)
     path = Path(ctx.path, start, stop, ctx.model.n_q)
     cache: dict = {}
     times = t_start + (grid - start)  # the timing as written, then each pass's (the force step is in run time)
@@ -237,16 +243,15 @@ def solve_stretch(ctx: RetimeContext, start: float, stop: float, t_start: float,
         forces = [[cache[i, on] for on in point] for i, point in enumerate(states)]
         families = _families(ctx, forces, shares)
         algorithm = toppra.algorithm.TOPPRA([Rows(a, b, c, interpolate=True) for a, b, c, _ in families.values()]
-                                            + [Bounds(xbound)], path, gridpoints=grid, solver_wrapper="seidel")
-        solved = _solve(ctx, toppra, Rows, path, algorithm, grid, families, q_s, rest_start=rest_start,
-                        free_end=free_end, first=best is None)
+                                            + [Bounds(ubound, xbound)], path, gridpoints=grid, solver_wrapper="seidel")
+        solved = _solve(ctx, toppra, Rows, path, algorithm, grid, families, free_end=free_end, first=best is None)
         if solved is not None:
             rate, stage_rate_change, controllable = solved
             duration = float(np.sum(2.0 * np.diff(grid) / (rate[:-1] + rate[1:])))
             if best is None or duration < best[0]:
                 best = (duration, rate, stage_rate_change, controllable, families, states, attempt + 1)
             times = t_start + np.concatenate([[0.0], np.cumsum(2.0 * np.diff(grid) / (rate[:-1] + rate[1:]))])
-            new_shares = None
+            new_shares = [None] * grid.size
             if ctx.limits.friction_margin is not None:
                 demand = _lateral_demand(ctx, forces, rate, stage_rate_change)
                 new_shares = np.minimum(1.0, _SHARE_GROWTH * demand + _SHARE_FLOOR).tolist()
@@ -259,14 +264,14 @@ def solve_stretch(ctx: RetimeContext, start: float, stop: float, t_start: float,
             break
         previous_states, shares = states, new_shares
     duration, rate, stage_rate_change, controllable, families, states, passes = best
-    labels = _labels(families, grid, rate, stage_rate_change, xbound)
+    labels = _labels(families, grid, rate, stage_rate_change, xbound, ubound[0, 1])
     curves = _curves(toppra, Rows, path, grid, families)
     curves[PATH_RATE if ctx.velocities is None else f"{PATH_RATE} and {VELOCITY}"] = np.sqrt(upper)
     return Stretch(grid=grid, rate=rate, stage_rate_change=stage_rate_change, labels=labels, curves=curves,
                    controllable=controllable, force_on=np.array([True in s for s in states]), passes=passes)
 
 
-def _solve(ctx, toppra, Rows, path, algorithm, grid, families, q_s, *, rest_start, free_end, first):
+def _solve(ctx, toppra, Rows, path, algorithm, grid, families, *, free_end, first):
     """(ṡ, s̈ per stage, controllable ṡ) of one pass, or None if a later pass's split leaves no timing (the first
     pass raises :class:`InfeasibleMotion` instead, naming where)."""
     feasible = algorithm.compute_feasible_sets()
@@ -283,19 +288,23 @@ def _solve(ctx, toppra, Rows, path, algorithm, grid, families, q_s, *, rest_star
         raise InfeasibleMotion(f"no timing keeps the motion within its limits: from s = {grid[bad]:.3f} s it cannot "
                                f"slow down or go on within them (the limits together, up to s = {grid[-1]:.3f} s)",
                                constraint="the limits together", s_start=float(grid[bad]), s_end=float(grid[-1]))
-    moving_at_start = not np.allclose(q_s[0], 0.0)
-    sd_start = 1.0 if rest_start or moving_at_start else min(math.sqrt(controllable[0, 1]), ctx.max_rate)
+    sd_start = 1.0  # as written: where the path starts from rest ṡ hardly matters (q′ = 0), and it is continuous
     if not controllable[0, 0] - 1e-9 <= sd_start ** 2 <= controllable[0, 1] + 1e-9:
         if not first:
             return None
         raise InfeasibleMotion(f"no timing keeps the motion within its limits: it cannot start at s = {grid[0]:.3f} s "
                                f"with ṡ = {sd_start:g} (the limits together)", constraint="the limits together",
                                s_start=float(grid[0]), s_end=float(grid[0]))
-    sd_end = 1.0
-    if free_end:
+    ends = [1.0]
+    if free_end:  # the fastest reachable end, or (if toppra's forward pass fails numerically there) a bit slower
         reachable = algorithm.compute_reachable_sets(sd_start, sd_start)
-        sd_end = math.sqrt(max(min(reachable[-1, 1], controllable[-1, 1]) * (1.0 - 1e-6), 0.0))
-    stage_rate_change, rate, _, final_sets = algorithm.compute_parameterization(sd_start, sd_end, return_data=True)
+        fastest = math.sqrt(max(min(reachable[-1, 1], controllable[-1, 1]), 0.0))
+        ends = [fastest * factor for factor in (1.0 - 1e-6, 0.99, 0.9, 0.5) if fastest * factor > 1.0] + [1.0]
+    for sd_end in ends:
+        stage_rate_change, rate, _, final_sets = algorithm.compute_parameterization(sd_start, sd_end,
+                                                                                     return_data=True)
+        if rate is not None and not np.isnan(rate).any():
+            break
     if rate is None or np.isnan(rate).any():
         if not first:
             return None
@@ -326,13 +335,15 @@ def _no_speed(toppra, Rows, path, grid, families, feasible) -> InfeasibleMotion:
                             s_end=float(grid[last]))
 
 
-def _labels(families, grid, rate, stage_rate_change, xbound) -> list[str]:
+def _labels(families, grid, rate, stage_rate_change, xbound, largest_change) -> list[str]:
     """The binding limit at each grid point: the row (or bound) nearest its limit, if within ``_ACTIVE``."""
     x = rate ** 2
     labels = []
     for i in range(grid.size):
         best, label = -math.inf, "none"
         for u in {stage_rate_change[min(i, grid.size - 2)], stage_rate_change[max(i - 1, 0)]}:
+            if abs(u) >= largest_change * (1.0 - _ACTIVE):
+                best, label = 0.0, PATH_RATE
             for a, b, c, names in families.values():
                 value = a[i] * u + b[i] * x[i] + c[i]
                 scale = np.abs(a[i] * u) + np.abs(b[i] * x[i]) + np.abs(c[i]) + 1e-12

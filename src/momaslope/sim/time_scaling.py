@@ -140,7 +140,7 @@ class TimeScaling:
         local = np.minimum(s, self.path_end_s) - self.knots[index]
         value = ((c[..., 0] * local + c[..., 1]) * local + c[..., 2]) * local + c[..., 3]
         slope = (3.0 * c[..., 0] * local + 2.0 * c[..., 1]) * local + c[..., 2]
-        return value, np.where(s < self.path_end_s, slope, 0.0)
+        return value, np.where(s <= self.path_end_s, slope, 0.0)
 
     def _elapsed(self, index: np.ndarray, stop: np.ndarray) -> np.ndarray:
         """∫ from knot ``index`` to ``stop`` (on that knot interval) of ds/ṡ."""
@@ -214,7 +214,7 @@ class TimeScaling:
                 break
             s = s - step if low <= s - step <= high else 0.5 * (low + high)
         local = s - knot
-        slope = (3.0 * c0 * local + 2.0 * c1) * local + c2 if s < self.path_end_s else 0.0
+        slope = (3.0 * c0 * local + 2.0 * c1) * local + c2 if s <= self.path_end_s else 0.0
         return s, math.sqrt(squared(local)), 0.5 * slope
 
 
