@@ -15,7 +15,7 @@ demand, normal forces and ZMP margin of its moving part are read from its own fi
 measures are along the reference at the same instants (what a perfect tracker would feel): their difference is
 what the tracking explains. Run folders go to ``runs/retime-verification/`` (a run whose ``metrics.json`` exists
 is read, not rerun: the MuJoCo runs take minutes each). Writes ``benchmarks/results/retime_paper.json`` and
-``retime_paper.txt``.
+``retime_paper.txt``, and the ``mu0.8`` retiming's ``retime.png`` as ``docs/retime_paper.png``.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -43,6 +44,7 @@ from momaslope.runs.report import run_to_folder  # noqa: E402
 
 OUT = Path(os.environ.get("MOMASLOPE_RETIME_RUNS", "runs/retime-verification"))
 RESULTS_JSON = Path(__file__).parent / "results" / "retime_paper.json"
+FIGURE = Path(__file__).parents[1] / "docs" / "retime_paper.png"
 CASES = {
     "mu0.8": ([], {"friction_margin": 0.05}),
     "mu1.0": (["ground.friction=1.0"], {}),
@@ -154,6 +156,8 @@ def main() -> None:
         start = time.perf_counter()
         report, _ = retime_to_folder(scenario, OUT / case / "retime", **options)
         planner_s = time.perf_counter() - start
+        if case == "mu0.8":  # the figure of the guide (docs: guide-retime)
+            shutil.copyfile(OUT / case / "retime" / "retime.png", FIGURE)
         summary = report.summary()
         moving_from = next(segment["t_start"] for segment in summary["segments"] if segment["moving"])
         entry = {"retime": summary, "planner_wall_s": planner_s, "runs": {}}

@@ -44,9 +44,10 @@ def test_the_core_needs_no_extra(tmp_path):
     ("mujoco", ["run", "paper", "--set", 'integration.plant="mujoco"', *TINY]),
     ("mujoco", ["mjcf", "pioneer3dx-powercube4"]),
     ("batch", ["compare", "paper", "--controllers", "pid", "--workers", "2", *TINY]),
+    ("retime", ["retime", "paper", "--friction-margin", "0.05"]),
 ])
 def test_a_command_names_its_missing_extra(tmp_path, extra, argv):
-    out = ["--out", str(tmp_path / "out")] if argv[0] in ("run", "compare") else []
+    out = ["--out", str(tmp_path / "out")] if argv[0] in ("run", "compare", "retime") else []
     process = cli_without(EXTRAS[extra], [*argv, *out], tmp_path)
     assert process.returncode == 2, process.stderr
     assert f"needs the '{extra}' extra: pip install 'momaslope[{extra}]'" in one_error(process)

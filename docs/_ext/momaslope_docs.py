@@ -39,7 +39,7 @@ logger = logging.getLogger(__name__)
 
 #: Unit of a key from its suffix (the project's convention: units in key names). Longest suffix first.
 UNIT_SUFFIXES = (
-    ("_deg_s", "deg/s"), ("_kgm2", "kg·m²"), ("_mps", "m/s"), ("_deg", "deg"), ("_rad", "rad"),
+    ("_deg_s", "deg/s"), ("_per_s", "1/s"), ("_kgm2", "kg·m²"), ("_mps", "m/s"), ("_deg", "deg"), ("_rad", "rad"),
     ("_hz", "Hz"), ("_kg", "kg"), ("_nm", "N·m"), ("_mm", "mm"), ("_n", "N"), ("_m", "m"), ("_s", "s"),
 )
 
@@ -227,7 +227,11 @@ class Schema:
         return node.get("type") == "object" and "properties" in node
 
     def table_of(self, node: dict):
-        """(model schema, is_array) when ``node`` is a table or an array of tables, else None."""
+        """(model schema, is_array) when ``node`` is a table or an array of tables (or an optional one: a table or
+        none), else None."""
+        options = [option for option in node.get("anyOf", []) if option.get("type") != "null"]
+        if len(options) == 1 and len(node["anyOf"]) == 2 and self.is_table(options[0]):
+            return self.resolve(options[0]), False
         if self.is_table(node):
             return self.resolve(node), False
         if node.get("type") == "array" and "items" in node and self.is_table(node["items"]):

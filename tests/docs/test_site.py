@@ -86,7 +86,8 @@ def _schema_keys(model, prefix: str = "") -> list[str]:
         for key, item in resolve(node).get("properties", {}).items():
             keys.append(f"{path}{key}")
             inner = item.get("items", item) if item.get("type") == "array" else item
-            inner = resolve(inner)
+            options = [option for option in inner.get("anyOf", []) if option.get("type") != "null"]
+            inner = resolve(options[0] if len(options) == 1 else inner)  # an optional table: a table or none
             if inner.get("type") == "object" and "properties" in inner:
                 walk(inner, f"{path}{key}.")
     walk(schema, prefix)

@@ -203,7 +203,7 @@ def test_the_paper_keeps_its_first_two_seconds_and_every_limit(paper_retimed):
     assert max(planned["max_torque_fraction"].values()) <= 1.0
     families = {item["constraint"].split(" (")[0] for item in summary["binding"]}
     assert {"friction", "ZMP margin"} <= families
-    assert sum(summary["binding_share"].values()) == pytest.approx(1.0)
+    assert sum(item["share"] for item in summary["binding_share"]) == pytest.approx(1.0)
 
 
 def test_the_retimed_scenario_runs(paper_retimed):
@@ -222,8 +222,8 @@ def test_standing_still_that_already_slips_is_infeasible():
 
 
 def test_a_motion_no_speed_can_keep_is_infeasible_where_it_breaks():
-    """The paper's force step moved to t = 6 s: from 2 s the climb starts without it, which standing still allows, but
-    the caster unloads below the demanded 30 N from the first step on."""
+    """Standing still before the force step the caster carries 32 N, after it (t ≥ 2 s, where the climb starts) 15 N:
+    a least normal force of 30 N holds for the first 2 s, and from 2 s on at no speed."""
     with pytest.raises(InfeasibleMotion, match="normal force") as caught:
         retime("paper", friction_margin=0.05, min_normal_force_n=30.0, grid_step_s=0.05)
     assert caught.value.constraint == "normal force (caster)"

@@ -80,8 +80,8 @@ def retime_command(scenario: str, friction_margin: float, min_normal_force: floa
     table.add_row("duration as written", f"{summary['original_duration_s']:.3f} s")
     table.add_row("duration retimed", f"{summary['duration_s']:.3f} s "
                                       f"({100 * (1 - summary['duration_ratio']):.1f} % less)")
-    for name, share in summary["binding_share"].items():
-        table.add_row(f"binds: {name}", f"{100 * share:.0f} % of the moving path")
+    for item in summary["binding_share"]:
+        table.add_row(f"binds: {item['constraint']}", f"{100 * item['share']:.0f} % of the moving path")
     planned = summary["planned"]
     if planned:
         table.add_row("planned max friction demand L / R", " / ".join(f"{v:.3f}" for v in

@@ -114,15 +114,16 @@ class RetimeReport:
                 "segments": self.segments, "planned": self.planned}
 
 
-def binding_share(binding: list[Binding]) -> dict[str, float]:
-    """{limit: the share of the moving path time (as written) where it binds}."""
+def binding_share(binding: list[Binding]) -> list[dict]:
+    """[{constraint, share}]: each limit and the share of the moving path (path time as written) where it binds,
+    largest first."""
     moving = [item for item in binding if item.constraint != STANDING]
     total = sum(item.s_end - item.s_start for item in moving)
     shares: dict[str, float] = {}
     for item in moving:
         shares[item.constraint] = shares.get(item.constraint, 0.0) + ((item.s_end - item.s_start) / total
                                                                       if total > 0 else 0.0)
-    return dict(sorted(shares.items(), key=lambda pair: -pair[1]))
+    return [{"constraint": name, "share": share} for name, share in sorted(shares.items(), key=lambda pair: -pair[1])]
 
 
 # ------------------------------------------------------------------------------------------------ options

@@ -57,11 +57,14 @@ class TimeScalingTable(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
-    path_time_s: Annotated[list[Annotated[float, Field(ge=0, allow_inf_nan=False)]], Field(min_length=2)]
-    path_rate: Annotated[list[Annotated[float, Field(gt=0, le=MAX_PATH_RATE, allow_inf_nan=False)]],
-                         Field(min_length=2)]
-    # s̈ = dṡ/dt at each knot (1/s); absent: PCHIP slopes
-    path_rate_change_per_s: Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=2)] | None = None
+    path_time_s: Annotated[list[Annotated[float, Field(ge=0, allow_inf_nan=False)]], Field(
+        min_length=2, description="knots of the path parameter s: the time of the motion as the profiles write it, "
+                                  "from 0, strictly increasing")]
+    path_rate: Annotated[list[Annotated[float, Field(gt=0, le=MAX_PATH_RATE, allow_inf_nan=False)]], Field(
+        min_length=2, description="ṡ = ds/dt at each knot (dimensionless): 1 runs the motion as written, 2 twice as "
+                                  "fast")]
+    path_rate_change_per_s: Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(
+        min_length=2, description="s̈ = dṡ/dt at each knot (1/s); absent: the slopes of ṡ² are PCHIP's")] | None = None
 
     @field_validator("path_time_s", "path_rate", "path_rate_change_per_s", mode="before")
     @classmethod

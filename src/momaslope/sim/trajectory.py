@@ -100,8 +100,9 @@ class TrajectoryTable(BaseModel):
     joint_phase_deg: list[_bounded(-360, 360)]
     joint_envelope_knots_s: Annotated[list[_NonNegative], Field(min_length=1)]
     joint_envelope: Annotated[list[_bounded(0, 1)], Field(min_length=1)]
-    # the motion above as a path q_r(s), run along s(t) (momaslope retime writes it; absent: s = t)
-    time_scaling: TimeScalingTable | None = None
+    time_scaling: TimeScalingTable | None = Field(
+        default=None, description="the motion above as a path q_r(s), run along s(t) (momaslope retime writes it; "
+                                  "absent: s = t)")
 
     @field_validator("*", mode="before")
     @classmethod
