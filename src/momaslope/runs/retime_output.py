@@ -60,10 +60,14 @@ def plot_retime(path: Path, report: RetimeReport, *, title: str | None = None) -
     figure = Figure(figsize=(9.0, 5.6), layout="constrained")
     axes, strip = figure.subplots(2, 1, sharex=True, height_ratios=(5, 1))
     grid, top = report.grid_s, 1.15 * float(np.nanmax(report.rate))
-    for family, curve in sorted(report.limit_curves.items()):
+    families = sorted({_family(name) for name in report.limit_curves}
+                      | {_family(item.constraint) for item in report.binding if item.constraint != STANDING})
+    colours = {family: f"C{k % 10}" for k, family in enumerate(families)}
+    for name, curve in sorted(report.limit_curves.items()):
         shown = np.where(np.isfinite(curve), curve, np.nan)
         if np.any(np.isfinite(shown)):
-            axes.plot(grid, np.minimum(shown, 2.0 * top), lw=1.0, label=f"{family} (max ṡ)")
+            axes.plot(grid, np.minimum(shown, 2.0 * top), lw=1.0, color=colours[_family(name)],
+                      label=f"max ṡ: {name}")
     axes.plot(grid, report.controllable, ":", color="0.3", lw=1.0, label="controllable ṡ")
     axes.plot(grid, report.rate, color="k", lw=2.0, label=f"retimed: {report.duration_s:.3g} s")
     axes.axhline(1.0, color="0.5", ls="--", lw=1.0, label=f"as written: {report.original_duration_s:.3g} s")
@@ -73,16 +77,20 @@ def plot_retime(path: Path, report: RetimeReport, *, title: str | None = None) -
                 ax.axvspan(segment["s_start"], segment["s_end"], color="0.92", lw=0)
     axes.set(ylim=(0.0, top), ylabel="ṡ = ds/dt", title=title or f"{report.original.name}: time-optimal retiming")
     axes.legend(fontsize=7, loc="upper right", ncols=2)
-    names = sorted({item.constraint for item in report.binding if item.constraint != STANDING})
-    colours = {name: f"C{k % 10}" for k, name in enumerate(names)}
     for item in report.binding:
-        if item.constraint in colours:
-            strip.axvspan(item.s_start, item.s_end, color=colours[item.constraint], lw=0)
+        if item.constraint != STANDING:
+            strip.axvspan(item.s_start, item.s_end, color=colours[_family(item.constraint)], lw=0)
     strip.set(yticks=[], xlabel="s: time of the motion as written (s)", ylabel="binds")
-    strip.legend(handles=[_patch(colours[name], name) for name in names], fontsize=7, loc="upper center",
-                 bbox_to_anchor=(0.5, -0.9), ncols=min(4, max(1, len(names))), frameon=False)
+    shown = [family for family in families if any(_family(item.constraint) == family for item in report.binding)]
+    strip.legend(handles=[_patch(colours[family], family) for family in shown], fontsize=7, loc="upper center",
+                 bbox_to_anchor=(0.5, -0.9), ncols=max(1, len(shown)), frameon=False)
     figure.savefig(path, dpi=120)
     return Path(path)
+
+
+def _family(name: str) -> str:
+    """``"friction (left wheel)"`` → ``"friction"``: the family of limits a binding name belongs to."""
+    return name.split(" (")[0]
 
 
 def _patch(colour: str, label: str):
