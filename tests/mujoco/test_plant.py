@@ -89,17 +89,17 @@ def test_closed_loop_on_mujoco_tracks_like_the_model():
     # the 20 N step acts: the force column is logged and MuJoCo's end-effector moved with it like the model's
     assert mj.columns["f_ext_x"][-1] == 20.0
     # no slip at μ = 2: the contact points creep by far less than a micrometre
-    assert max(mj.columns["slip_distance_L"][-1], mj.columns["slip_distance_R"][-1]) < 1e-3
-    assert np.all(mj.columns["normal_L"] > 0) and np.all(mj.columns["normal_R"] > 0)
+    assert max(mj.columns["slip_distance_L_mm"][-1], mj.columns["slip_distance_R_mm"][-1]) < 1e-3
+    assert np.all(mj.columns["normal_L_n"] > 0) and np.all(mj.columns["normal_R_n"] > 0)
     assert abs(mj.columns["liftoff_mm"]).max() < 0.1
 
 
 def test_low_friction_slips_on_a_straight_climb():
     """μ = 0.5 is below the ~0.9 the start pose on 30° needs (DESIGN.md): the wheels slide downhill."""
     low = _run("mujoco", "duration_s=0.04", "ground.friction=0.5", "disturbances.force.enabled=false")
-    slid = max(low.columns["slip_distance_L"][-1], low.columns["slip_distance_R"][-1])
+    slid = max(low.columns["slip_distance_L_mm"][-1], low.columns["slip_distance_R_mm"][-1])
     assert slid > 0.5  # mm
-    assert np.hypot(low.columns["slip_long_L"], low.columns["slip_lat_L"]).max() > 20.0  # mm/s
+    assert np.hypot(low.columns["slip_long_L_mm_s"], low.columns["slip_lat_L_mm_s"]).max() > 20.0  # mm/s
     assert low.metadata["first_contact_violation"].startswith("sliding")
     assert low.columns["x_m"][-1] < -1e-4  # the platform went downhill (−X_S)
 
@@ -145,7 +145,8 @@ def test_crosscheck_command_writes_both_runs_and_the_contract_keys(tmp_path, cap
     for plant in ("model", "mujoco"):
         assert (out / plant / "timeseries.csv").exists() and (out / plant / "metrics.json").exists()
     header = (out / "mujoco" / "timeseries.csv").read_text().splitlines()[0].split(",")
-    for column in ("slip_long_L", "slip_lat_R", "normal_C", "friction_L", "liftoff_mm", "tilt_deg"):
+    for column in ("slip_long_L_mm_s", "slip_lat_R_mm_s", "normal_C_n", "friction_L_n", "friction_long_R_n",
+                   "liftoff_mm", "tilt_deg"):
         assert column in header
     assert (out / "crosscheck.csv").exists()
     assert "RMS path difference" in capsys.readouterr().out

@@ -28,6 +28,14 @@ static friction creeps slowly. Elliptic friction cones (the exact Coulomb cone, 
 solver with a tight tolerance (the constraint problem solved to convergence every step); and
 ``noslip_iterations``, a post-processing pass that removes the residual slip velocity of the friction
 dimensions. The caster has condim 1 (normal force only), as the model's massless swivel caster.
+
+The contacts' time constant (``solref``, critically damped) sets the penetration δ under a load: about
+proportional to the load and to the time constant squared. MuJoCo puts a wheel's contact halfway into the
+penetration, r − δ/2 below the wheel centre, and that point does not slip, so the platform advances
+(r − δ/2)·Δφ per wheel angle Δφ: a slip ratio of δ/(2r) at the wheel's lowest point (:ref:`guide-mujoco`, the
+mechanism measured by ``benchmarks/bench_slip_mechanism.py``, which records δ for each setting).
+:data:`CONTACT_TIME_CONSTANT_S` is a fifth of the 5 ms used before, so a 25th of its penetration, and still a
+hundred 10 µs steps (MuJoCo raises a time constant below two steps to two steps).
 """
 
 from __future__ import annotations
@@ -42,7 +50,7 @@ from ..robot.description import RigidBody, RobotDescription
 from ..robot.urdf import UrdfArm
 
 __all__ = ["robot_mjcf", "VARIANTS", "CONTACT_OPTIONS", "CASTER_RADIUS", "GRAVITY",
-           "PLATFORM_BODY", "WHEEL_BODIES", "WHEEL_GEOMS", "CASTER_GEOM", "END_EFFECTOR_SITE", "link_body",
+           "CONTACT_TIME_CONSTANT_S", "PLATFORM_BODY", "WHEEL_BODIES", "WHEEL_GEOMS", "CASTER_GEOM", "END_EFFECTOR_SITE", "link_body",
            "joint_names"]
 
 GRAVITY = 9.81  # m/s², as the model (DESIGN.md)
@@ -54,7 +62,8 @@ WHEEL_GEOMS = ("wheel_left_contact", "wheel_right_contact")
 CASTER_GEOM = "caster_contact"
 END_EFFECTOR_SITE = "end_effector"
 ARM_BASE_BODY = "arm_base"
-CONTACT_TIME_CONSTANT = 0.005  # s, solref of the contacts (critically damped)
+#: s, the contacts' solref time constant (critically damped; the module docstring says why this one).
+CONTACT_TIME_CONSTANT_S = 0.001
 #: <option> of the contact variant (see the module docstring for why).
 CONTACT_OPTIONS = {"cone": "elliptic", "impratio": "100", "solver": "Newton", "tolerance": "1e-10",
                    "iterations": "100", "ls_iterations": "50", "noslip_iterations": "10",
@@ -113,7 +122,7 @@ def _body_in_link_frame(body: RigidBody, transform: np.ndarray) -> tuple[np.ndar
 
 
 def robot_mjcf(robot: RobotDescription, slope_deg: float, *, variant: str = "contact", friction: float = 0.8,
-               timestep: float = 1e-4) -> str:
+               timestep: float = 1e-4, contact_time_constant_s: float = CONTACT_TIME_CONSTANT_S) -> str:
     """The MJCF text of ``robot`` on a slope of ``slope_deg`` degrees.
 
     Parameters
@@ -124,16 +133,19 @@ def robot_mjcf(robot: RobotDescription, slope_deg: float, *, variant: str = "con
         plane, friction μ at the wheels).
     friction : μ, the wheels' Coulomb friction coefficient (contact variant), > 0.
     timestep : MuJoCo's integration step (s).
+    contact_time_constant_s : the contacts' solref time constant (s, > 0; contact variant).
 
     Raises
     ------
     ValueError
-        For an unknown variant or a friction coefficient that is not > 0.
+        For an unknown variant, or a friction coefficient or time constant that is not > 0.
     """
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
     if not (math.isfinite(friction) and friction > 0):
         raise ValueError(f"friction must be a number > 0, got {friction!r}")
+    if not (math.isfinite(contact_time_constant_s) and contact_time_constant_s > 0):
+        raise ValueError(f"contact_time_constant_s must be a number > 0, got {contact_time_constant_s!r}")
     contact = variant == "contact"
     slope = math.radians(float(slope_deg))
     gravity = GRAVITY * np.array([-math.sin(slope), 0.0, -math.cos(slope)])
@@ -149,7 +161,7 @@ def robot_mjcf(robot: RobotDescription, slope_deg: float, *, variant: str = "con
         lines.append('    <flag contact="disable"/>')
     lines.append("  </option>")
     if contact:  # stiffer than MuJoCo's default contact (time constant 0.02 s): less penetration
-        lines.append(f'  <default><geom solref="{CONTACT_TIME_CONSTANT!r} 1"/></default>')
+        lines.append(f'  <default><geom solref="{float(contact_time_constant_s)!r} 1"/></default>')
     lines.append("  <worldbody>")
     if contact:
         # MuJoCo gives a contact the larger condim and friction of its two geoms: the plane has none of

@@ -21,7 +21,7 @@ Blocks, in order (n arm joints, m controlled rows)::
     f_ext       f_ext_x, f_ext_y, f_ext_z, f_ext_phi, ...       F_ext at the end-effector (N, N·m)
     condition   jacobian_condition                              cond(J)
     signals     ctrl_<key> or ctrl_<key>_<i>                    the controller's named signals
-    mujoco      slip_*, normal_*, friction_*, liftoff_mm, ...   MuJoCo's contact readings (MuJoCo plant only)
+    mujoco      slip_*_mm_s, normal_*_n, friction_*_n, ...       MuJoCo's contact readings (MuJoCo plant only)
     contact     normal_force_*_n, friction_demand_*, zmp_*, ... the model's contact forces and margins
 """
 
@@ -34,8 +34,9 @@ import numpy as np
 
 __all__ = ["LogLayout", "RunLog", "BLOCKS", "POSE_NAMES", "POSITION_NAMES", "EULER_NAMES", "FORCE_NAMES",
            "CONTACT_COLUMNS", "CONTACT_NORMAL", "CONTACT_DEMAND", "CONTACT_ZMP", "CONTACT_ZMP_MARGIN",
-           "CONTACT_FORCE_ANGLE", "MUJOCO_COLUMNS", "MUJOCO_WHEELS", "MUJOCO_CONTACTS", "MUJOCO_SLIP_LONG",
-           "MUJOCO_SLIP_LAT", "MUJOCO_SLIP_DISTANCE", "MUJOCO_NORMAL", "MUJOCO_FRICTION", "MUJOCO_LIFTOFF",
+           "CONTACT_FORCE_ANGLE", "CONTACT_TANGENTIAL_LONG", "CONTACT_TANGENTIAL_LAT", "MUJOCO_COLUMNS", "MUJOCO_WHEELS", "MUJOCO_CONTACTS", "MUJOCO_SLIP_LONG",
+           "MUJOCO_SLIP_LAT", "MUJOCO_SLIP_DISTANCE", "MUJOCO_NORMAL", "MUJOCO_FRICTION", "MUJOCO_FRICTION_LONG",
+           "MUJOCO_FRICTION_LAT", "MUJOCO_UNITS", "MUJOCO_LIFTOFF",
            "MUJOCO_TILT", "MUJOCO_VIOLATION", "MUJOCO_END_EFFECTOR", "SIGNAL_PREFIX", "column_names"]
 
 #: The six task coordinates x (eq. 2) as they name columns.
@@ -45,28 +46,44 @@ POSITION_NAMES, EULER_NAMES = POSE_NAMES[:3], POSE_NAMES[3:]
 FORCE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 #: The model's contact block (:mod:`momaslope.sim.contact_log`): the normal forces [left, right, caster] (N),
 #: the drive wheels' friction demands μ_req, the ZMP on the slope (m), its signed margin to the support triangle
-#: (m) and the force-angle stability measure.
+#: (m), the force-angle stability measure, and the wheels' tangential forces [left, right] along the heading X_m
+#: and across it Y_m (N, the slope's force on the wheel; :class:`momaslope.model.contact.ContactState`).
 CONTACT_NORMAL = ("normal_force_left_n", "normal_force_right_n", "normal_force_caster_n")
 CONTACT_DEMAND = ("friction_demand_left", "friction_demand_right")
 CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE = ("zmp_x_m", "zmp_y_m"), "zmp_margin_m", "force_angle_measure"
-CONTACT_COLUMNS = (*CONTACT_NORMAL, *CONTACT_DEMAND, *CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE)
+CONTACT_TANGENTIAL_LONG = ("tangential_long_left_n", "tangential_long_right_n")
+CONTACT_TANGENTIAL_LAT = ("tangential_lat_left_n", "tangential_lat_right_n")
+CONTACT_COLUMNS = (*CONTACT_NORMAL, *CONTACT_DEMAND, *CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE,
+                   *CONTACT_TANGENTIAL_LONG, *CONTACT_TANGENTIAL_LAT)
 #: MuJoCo's wheels and contacts as they name the ``mujoco`` block's columns.
 MUJOCO_WHEELS, MUJOCO_CONTACTS = ("L", "R"), ("L", "R", "C")
-#: The ``mujoco`` block (MuJoCo plant only), per wheel [L, R]: the contact point's slip velocity along and across
-#: the heading (mm/s) and its slip distance (mm); per contact [L, R, C] the normal and friction force (N);
-#: O_m's height offset (mm), the platform's tilt (deg), the end-effector position MuJoCo computes (m, in B) and a
-#: violation flag (1 from t > 0 when a contact is lost or a wheel slides).
-MUJOCO_SLIP_LONG = tuple(f"slip_long_{wheel}" for wheel in MUJOCO_WHEELS)
-MUJOCO_SLIP_LAT = tuple(f"slip_lat_{wheel}" for wheel in MUJOCO_WHEELS)
-MUJOCO_SLIP_DISTANCE = tuple(f"slip_distance_{wheel}" for wheel in MUJOCO_WHEELS)
-MUJOCO_NORMAL = tuple(f"normal_{contact}" for contact in MUJOCO_CONTACTS)
-MUJOCO_FRICTION = tuple(f"friction_{contact}" for contact in MUJOCO_CONTACTS)
+#: The ``mujoco`` block (MuJoCo plant only), each name ending in its unit. Per wheel [L, R]: the slip velocity of
+#: the wheel's material point at its contact (``data.contact.pos``) along and across the heading (mm/s), and its
+#: slip distance, the path length that point slid (mm); per contact [L, R, C] the normal force and the friction
+#: force's magnitude (N); per wheel the friction force along and across the heading (N, the slope's force on the
+#: wheel); O_m's height offset (mm), the platform's tilt (deg), the end-effector position MuJoCo computes (m, in
+#: B) and a violation flag (1 from t > 0 when a contact is lost or a wheel slides).
+MUJOCO_SLIP_LONG = tuple(f"slip_long_{wheel}_mm_s" for wheel in MUJOCO_WHEELS)
+MUJOCO_SLIP_LAT = tuple(f"slip_lat_{wheel}_mm_s" for wheel in MUJOCO_WHEELS)
+MUJOCO_SLIP_DISTANCE = tuple(f"slip_distance_{wheel}_mm" for wheel in MUJOCO_WHEELS)
+MUJOCO_NORMAL = tuple(f"normal_{contact}_n" for contact in MUJOCO_CONTACTS)
+MUJOCO_FRICTION = tuple(f"friction_{contact}_n" for contact in MUJOCO_CONTACTS)
+MUJOCO_FRICTION_LONG = tuple(f"friction_long_{wheel}_n" for wheel in MUJOCO_WHEELS)
+MUJOCO_FRICTION_LAT = tuple(f"friction_lat_{wheel}_n" for wheel in MUJOCO_WHEELS)
 MUJOCO_LIFTOFF, MUJOCO_TILT, MUJOCO_VIOLATION = "liftoff_mm", "tilt_deg", "contact_violation"
 MUJOCO_END_EFFECTOR = ("mj_p_x", "mj_p_y", "mj_p_z")
 MUJOCO_COLUMNS = (*(name for index in range(len(MUJOCO_WHEELS)) for name in (
                       MUJOCO_SLIP_LONG[index], MUJOCO_SLIP_LAT[index], MUJOCO_SLIP_DISTANCE[index])),
                   *(name for index in range(len(MUJOCO_CONTACTS)) for name in (MUJOCO_NORMAL[index], MUJOCO_FRICTION[index])),
+                  *(name for index in range(len(MUJOCO_WHEELS)) for name in (
+                      MUJOCO_FRICTION_LONG[index], MUJOCO_FRICTION_LAT[index])),
                   MUJOCO_LIFTOFF, MUJOCO_TILT, *MUJOCO_END_EFFECTOR, MUJOCO_VIOLATION)
+#: The unit of every number a ``mujoco`` column holds, by column (tests pin them with physical cases).
+MUJOCO_UNITS = {**{name: "mm/s" for name in (*MUJOCO_SLIP_LONG, *MUJOCO_SLIP_LAT)},
+                **{name: "mm" for name in (*MUJOCO_SLIP_DISTANCE, MUJOCO_LIFTOFF)},
+                **{name: "N" for name in (*MUJOCO_NORMAL, *MUJOCO_FRICTION, *MUJOCO_FRICTION_LONG,
+                                          *MUJOCO_FRICTION_LAT)},
+                MUJOCO_TILT: "deg", **{name: "m" for name in MUJOCO_END_EFFECTOR}, MUJOCO_VIOLATION: ""}
 #: Prefix of the controller's signal columns.
 SIGNAL_PREFIX = "ctrl_"
 

@@ -145,20 +145,24 @@ class ModelPlant:
 
 class MujocoPlant:
     """MuJoCo with real contact as the plant (:class:`~momaslope.mujoco.robot.MujocoRobot`): one MuJoCo step per
-    plant step; its contact readings logged at each sample (the ``mujoco`` block); a violation is a lost
-    contact or a sliding wheel (:func:`~momaslope.mujoco.robot.contact_violation`), from t > 0."""
+    plant step; its contact readings logged at each sample (the ``mujoco`` block, read under the inputs of the
+    period the sample starts: the row's τ + τ_dist and F_ext); a violation is a lost contact or a sliding wheel
+    (:func:`~momaslope.mujoco.robot.contact_violation`), from t > 0. ``slip_distance`` (m, per wheel) is the path
+    the wheels' material points at their contacts slid, summed once per control period."""
 
     name = "mujoco"
     log_blocks = {"mujoco": True, "contact": False}
 
-    def __init__(self, model: SlopeModel, *, friction: float, timestep: float, on_violation: str = "report"):
+    def __init__(self, model: SlopeModel, *, friction: float, timestep: float, on_violation: str = "report",
+                 contact_time_constant_s: float | None = None):
         from ..mujoco.robot import MujocoRobot
         if on_violation not in ("report", "stop"):
             raise ValueError(f"on_violation must be 'report' or 'stop', got {on_violation!r}")
         self.model = model
         self.friction = float(friction)
         self.on_violation = on_violation
-        self.robot = MujocoRobot(model.robot, model.slope_deg, friction=friction, timestep=timestep)
+        options = {} if contact_time_constant_s is None else {"contact_time_constant_s": contact_time_constant_s}
+        self.robot = MujocoRobot(model.robot, model.slope_deg, friction=friction, timestep=timestep, **options)
         self.slip_distance = np.zeros(2)
 
     def reset(self, zeta0, qdot0) -> None:
@@ -183,13 +187,16 @@ class MujocoPlant:
 
     def record(self, row, layout, t) -> None:
         from ..mujoco.robot import contact_violation
+        self.robot.forward(row[layout.slice("tau")] + row[layout.slice("tau_dist")], row[layout.slice("f_ext")])
         state = self.robot.contact_state()
         violation = contact_violation(state.normal, state.friction, self.friction) if t > 0 else ""
         values = [value for index in range(len(MUJOCO_WHEELS)) for value in (
             1e3 * float(state.slip_longitudinal[index]), 1e3 * float(state.slip_lateral[index]),
-            1e3 * float(self.slip_distance[index]))]
+            1e3 * float(self.slip_distance[index]))]  # m/s → mm/s, m → mm (MUJOCO_UNITS)
         values += [value for index in range(len(MUJOCO_CONTACTS))
                    for value in (float(state.normal[index]), float(state.friction[index]))]
+        values += [value for index in range(len(MUJOCO_WHEELS))
+                   for value in (float(state.friction_longitudinal[index]), float(state.friction_lateral[index]))]
         values += [1e3 * state.liftoff, math.degrees(state.tilt), *self.robot.end_effector_position(),
                    1.0 if violation else 0.0]
         row[layout.slice("mujoco")] = values

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 from .build import RunSetup, build_run
 from .compiled_loop import CompiledLoopStepper
-from .law_stepper import CompiledLawStepper
 from .loop import LoopPlan, run_loop
+from .mujoco_loop import CompiledMujocoStepper
 from .plants import PLANTS, ModelPlant, MujocoPlant
 from .python_loop import PythonStepper
 from .result import Result
 from .scenario import Scenario
 
-__all__ = ["run_scenario", "simulate_setup", "make_plant", "build_run", "RunSetup", "warm_up"]
+__all__ = ["run_scenario", "simulate_setup", "make_plant", "build_run", "RunSetup", "warm_up", "COMPILED_STEPPERS"]
+
+#: The compiled engine's stepper on each plant (``integration.plant``): the compiled loop on the model, the
+#: compiled law and MuJoCo in one kernel on MuJoCo. (:class:`~momaslope.sim.law_stepper.CompiledLawStepper`, the
+#: law from Python once per period, runs any plant: the MuJoCo stepper's reference in the tests.)
+COMPILED_STEPPERS = {"model": CompiledLoopStepper, "mujoco": CompiledMujocoStepper}
 
 
 def run_scenario(scenario: Scenario, *, controller=None, progress=None, setup: RunSetup | None = None) -> Result:
@@ -42,7 +47,8 @@ def make_plant(setup: RunSetup):
     if kind is MujocoPlant:
         plant = MujocoPlant(setup.plant, friction=scenario.ground.friction,
                             timestep=setup.settings.control_period_s / setup.settings.substeps,
-                            on_violation=scenario.ground.on_violation)
+                            on_violation=scenario.ground.on_violation,
+                            contact_time_constant_s=scenario.ground.contact_time_constant_s)
     else:
         plant = ModelPlant(setup.plant, method=setup.settings.method, friction=scenario.ground.friction)
     plant.reset(setup.zeta0, setup.qdot0)
@@ -55,10 +61,7 @@ def simulate_setup(setup: RunSetup, *, progress=None) -> Result:
     scenario, settings = setup.scenario, setup.settings
     plant = make_plant(setup)
     plan = LoopPlan.from_settings(settings)
-    if setup.engine.compiled:
-        stepper_type = CompiledLoopStepper if isinstance(plant, ModelPlant) else CompiledLawStepper
-    else:
-        stepper_type = PythonStepper
+    stepper_type = COMPILED_STEPPERS[plant.name] if setup.engine.compiled else PythonStepper
     stepper = stepper_type(plant, setup.controller, setup.reference, setup.disturbances, plan, settings,
                            measures_force=scenario.controller.measured_force)
     result = run_loop(stepper, plant, plan, settings, stop_on_violation=scenario.ground.on_violation == "stop",

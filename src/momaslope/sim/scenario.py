@@ -220,6 +220,10 @@ class Ground(Table):
 
     friction: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.8
     on_violation: Literal["report", "stop"] = "report"
+    # MuJoCo plant only: the contacts' solref time constant (s, critically damped). The penetration δ under a load
+    # grows with its square, and the platform advances (r − δ/2) per radian of wheel (docs: guide-mujoco, where the
+    # benchmark's δ per setting is shown); MuJoCo raises a value below two MuJoCo steps to two steps.
+    contact_time_constant_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 0.001
 
 
 class MetricsSchema(Table):

@@ -1,0 +1,162 @@
+"""The compiled MuJoCo loop: many control periods per call in one Numba kernel that measures MuJoCo, runs the
+controller's compiled law and steps MuJoCo through its C API, without returning to Python.
+
+:class:`~momaslope.sim.law_stepper.CompiledLawStepper` calls the law kernel from Python once per control period
+and steps MuJoCo through the bindings: a Python round trip per 10 µs period, most of the run's time. Here the
+periods between two log samples run in :func:`_periods`: the measurement (:func:`~momaslope.mujoco.kernels.measure_into`),
+the law (:func:`~momaslope.sim.law_stepper.law_period`, with the multirate NFS update), the disturbances
+(:func:`~momaslope.sim.disturbances.disturbance_at`), ``mj_step1`` / τ into ``ctrl`` and F_ext into
+``xfrc_applied`` / ``mj_step2`` per plant step (:mod:`momaslope.mujoco.capi`), and the slip distance at the
+contacts (:func:`~momaslope.mujoco.kernels.wheel_slip_into`). The log periods themselves run through the
+reference stepper's Python code (the law, the logged signals, the plant's contact readings), so both steppers
+write the same rows. They share every kernel that touches MuJoCo, and the tests hold this one to the reference
+stepper column by column.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from typing import NamedTuple
+
+import numpy as np
+
+from .._jit import kernel
+from ..control.law import NFS_ADAPT, NFS_HOLD_WITHOUT_CHI
+from ..errors import SimulationDiverged
+from ..mujoco.kernels import external_wrench_into, measure_into, wheel_contact_points_into, wheel_slip_into
+from .disturbances import disturbance_at
+from .law_stepper import CompiledLawStepper, law_period
+from .log_layout import RunLog
+
+__all__ = ["CompiledMujocoStepper", "CHUNK_STEPS"]
+
+#: Control steps per :meth:`CompiledMujocoStepper.advance` call (between calls: progress, interrupts).
+CHUNK_STEPS = 20_000
+
+# How :func:`_periods` ended (first value returned).
+STOP_COMPLETED = 0        # every period ran
+STOP_NONFINITE_TAU = 1    # the law gave a non-finite torque (or a non-finite NFS input, or a singular J_c)
+
+
+class PeriodPlan(NamedTuple):
+    """The control period (s), plant steps per period, the NFS update every k-th period and the controller's
+    calls before this run (its multirate phase)."""
+
+    period: float
+    substeps: int
+    update_every: int
+    first_call: int
+
+
+@kernel
+def _finite(values):
+    for i in range(values.shape[0]):
+        if not np.isfinite(values[i]):
+            return False
+    return True
+
+
+@kernel
+def _periods(step1, step2, model_address, data_address, arrays, index, yaw, params, work, law, law_work,
+             model_params, model_work, segments, segment_step, noise, noise_step, force, force_window, plan, begin,
+             end, measures_force, integral, g, g_step, slip_distance, scratch):
+    """Control periods ``begin`` ≤ k < ``end`` (none of them logged) on MuJoCo, as
+    :meth:`CompiledLawStepper.advance <momaslope.sim.law_stepper.CompiledLawStepper.advance>` runs them: each
+    period measures (ζ, q̇), evaluates the law at t = k·T_c (the NFS adapted every ``plan.update_every``-th
+    period), holds τ over ``plan.substeps`` MuJoCo steps with the disturbances at each step's midpoint, then adds
+    period·|slip velocity| of each wheel's contact point to ``slip_distance``.
+
+    ``step1``, ``step2``: MuJoCo's ``mj_step1``/``mj_step2`` (ctypes pointers, :mod:`momaslope.mujoco.capi`) for
+    the model and data at ``model_address``, ``data_address``; ``arrays``, ``index``, ``yaw``: the robot's views,
+    indices and heading state (:meth:`momaslope.mujoco.robot.MujocoRobot.compiled`). ``scratch`` = (ζ, q̇, x, J,
+    ζ̇, reference (3, 6), τ_dist, F_ext now, measured F_ext, ĝ before the update, contact points (2, 3), slip
+    along, slip across). Returns (``STOP_*``, the period it stopped at or ``end``)."""
+    zeta, qdot, pose, jacobian, zeta_dot, reference, tau_dist, force_now, measured, g_before, points, along, \
+        across = scratch
+    tau = law_work.tau
+    n_q = tau.shape[0]
+    m = g.shape[0]
+    period, substeps = plan.period, plan.substeps
+    dt = period / substeps
+    for i in range(6):
+        measured[i] = 0.0
+    for k in range(begin, end):
+        t = k * period
+        measure_into(arrays, index, yaw, zeta, qdot)
+        mode = NFS_ADAPT if (plan.first_call + k) % plan.update_every == 0 else NFS_HOLD_WITHOUT_CHI
+        adapt = mode == NFS_ADAPT and plan.first_call + k > 0
+        if adapt:
+            for i in range(m):
+                g_before[i] = g[i]
+        if measures_force:
+            disturbance_at(t, noise, noise_step, force, force_window, tau_dist, measured)
+        ok = law_period(params, work, law, law_work, model_params, model_work, segments, segment_step, t, zeta,
+                        qdot, measured, measures_force, integral, g, mode, period * plan.update_every, period, pose,
+                        jacobian, zeta_dot, reference)
+        if not ok or not _finite(tau):
+            return STOP_NONFINITE_TAU, k
+        if adapt:
+            for i in range(m):
+                g_step[i] = abs(g[i] - g_before[i])
+        for j in range(substeps):
+            disturbance_at(t + j * dt + 0.5 * dt, noise, noise_step, force, force_window, tau_dist, force_now)
+            step1(model_address, data_address)
+            for i in range(n_q):
+                arrays.ctrl[index.actuators[i]] = tau[i] + tau_dist[i]
+            external_wrench_into(arrays, index, force_now)
+            step2(model_address, data_address)
+        wheel_contact_points_into(arrays, index, points)
+        wheel_slip_into(arrays, index, points, along, across)
+        for wheel in range(2):
+            slip_distance[wheel] += period * math.hypot(along[wheel], across[wheel])
+    return STOP_COMPLETED, end
+
+
+class CompiledMujocoStepper(CompiledLawStepper):
+    """The compiled law and MuJoCo in one kernel between log samples; the log samples as
+    :class:`~momaslope.sim.law_stepper.CompiledLawStepper` (``plant``: a :class:`~momaslope.sim.plants.MujocoPlant`)."""
+
+    def __init__(self, plant, controller, reference, disturbances, plan, settings, *, measures_force: bool = False):
+        super().__init__(plant, controller, reference, disturbances, plan, settings, measures_force=measures_force)
+        from ..mujoco.capi import addresses, functions
+        self.chunk_steps = CHUNK_STEPS
+        robot = plant.robot
+        self.functions = functions()
+        self.addresses = addresses(robot.model, robot.data)
+        self.arrays, self.index, self.yaw = robot.compiled()
+        model = plant.model
+        self.period_plan = PeriodPlan(plan.period, plan.substeps, self.update_every, self.first_call)
+        self.scratch = (np.zeros(model.n_zeta), np.zeros(model.n_q), np.zeros(6), np.zeros((6, model.n_q)),
+                        np.zeros(model.n_zeta), np.zeros((3, 6)), np.zeros(model.n_q), np.zeros(6), np.zeros(6),
+                        np.zeros(self.g.size), np.zeros((2, 3)), np.zeros(2), np.zeros(2))
+
+    def _run_periods(self, begin: int, end: int, integral, g, g_step, slip_distance, scratch):
+        return _periods(*self.functions, *self.addresses, self.arrays, self.index, self.yaw, self.params, self.work,
+                        self.law, self.law_work, self.model_params, self.model_work, self.segments,
+                        self.segment_step, *self._disturbance_arrays, self.period_plan, begin, end,
+                        self.measures_force, integral, g, g_step, slip_distance, scratch)
+
+    def prepare(self):
+        signals, seconds = super().prepare()
+        start = _time.perf_counter()
+        # warm-up: the kernel for no period (compiles it or loads it from the cache; touches nothing)
+        self._run_periods(0, 0, self.integral.copy(), self.g.copy(), self.g_step.copy(), np.zeros(2),
+                          tuple(array.copy() for array in self.scratch))
+        return signals, seconds + _time.perf_counter() - start
+
+    def advance(self, begin: int, end: int, log: RunLog) -> None:
+        plan = self.plan
+        k = begin
+        while k < end:
+            if k == plan.steps or k % plan.log_every == 0:  # a log sample: the reference stepper's Python path
+                super().advance(k, k + 1, log)
+                k += 1
+                continue
+            stop = min(end, plan.steps, (k // plan.log_every + 1) * plan.log_every)
+            code, at = self._run_periods(k, stop, self.integral, self.g, self.g_step, self.plant.slip_distance,
+                                         self.scratch)
+            self.calls = at
+            if code != STOP_COMPLETED:
+                raise SimulationDiverged(at * plan.period, "non-finite torque from the controller")
+            k = stop
