@@ -5,7 +5,7 @@ The MuJoCo cross-check
 ``momaslope.crosscheck`` runs one scenario on both plants — the integrated model (wheels that never slip, a
 platform that never leaves the slope) and MuJoCo (a free platform with friction contacts, built from the robot
 file, not from the Pinocchio model) — and writes both run folders and ``crosscheck.json``. Here the first
-0.05 s of the paper scenario: MuJoCo steps at the model's 10 µs, so a longer check takes minutes.
+0.5 s of the paper scenario (MuJoCo steps at the model's 10 µs, in the compiled MuJoCo loop).
 """
 
 import os
@@ -15,13 +15,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import momaslope
+from momaslope.sim.log_layout import CONTACT_NORMAL, MUJOCO_CONTACTS, MUJOCO_NORMAL
 
 OUT = Path(os.environ.get("MOMASLOPE_GALLERY_RUNS", "runs"))
 
-scenario = momaslope.load_scenario("paper", overrides=["duration_s=0.05"])
+scenario = momaslope.load_scenario("paper", overrides=["duration_s=0.5"])
 report = momaslope.crosscheck(scenario, OUT / "crosscheck", figures=False)
 summary = report.summary
 print(f"RMS difference of the end-effector paths: {summary['rms_path_difference_mm']:.3g} mm")
+print("RMS normal-force difference, the model at MuJoCo's state (N):", summary["rms_normal_force_difference_n"])
 for plant in ("model", "mujoco"):
     print(f"{plant:7s} status {summary[plant]['status']}, RMS position error "
           f"{summary[plant]['rms_position_error_mm']:.3g} mm")
@@ -37,12 +39,10 @@ for columns, label in ((model_columns, "model"), (mujoco_columns, "MuJoCo")):
     left.plot(1e3 * columns["t"], 1e3 * error, label=label)
 left.set(xlabel="t (ms)", ylabel="‖e_p‖ (mm)", title="position error")
 left.legend()
-for index, (model_name, mujoco_name) in enumerate((("normal_force_left_n", "normal_L"),
-                                                    ("normal_force_right_n", "normal_R"),
-                                                    ("normal_force_caster_n", "normal_C"))):
-    right.plot(1e3 * model_columns["t"], model_columns[model_name], color=f"C{index}", label=f"{mujoco_name[-1]}, model")
+for index, (model_name, mujoco_name, contact) in enumerate(zip(CONTACT_NORMAL, MUJOCO_NORMAL, MUJOCO_CONTACTS)):
+    right.plot(1e3 * model_columns["t"], model_columns[model_name], color=f"C{index}", label=f"{contact}, model")
     right.plot(1e3 * mujoco_columns["t"], mujoco_columns[mujoco_name], color=f"C{index}", ls="--",
-               label=f"{mujoco_name[-1]}, MuJoCo")
+               label=f"{contact}, MuJoCo")
 right.set(xlabel="t (ms)", ylabel="N", title="normal forces")
 right.legend(ncols=3, fontsize=8)
 for axis in (left, right):

@@ -16,6 +16,7 @@ from momaslope.errors import ScenarioError
 from momaslope.model.kinematics import forward_kinematics
 from momaslope.mujoco import robot_mjcf
 from momaslope.mujoco.robot import MujocoRobot
+from momaslope.runs.crosscheck import CROSSCHECK_KEYS
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 
@@ -137,9 +138,16 @@ def test_crosscheck_command_writes_both_runs_and_the_contract_keys(tmp_path, cap
     assert main(["crosscheck", "paper", "--out", str(out), "--no-figures", "--set", "duration_s=0.02",
                  "--set", "ground.friction=1.5", *[item for override in SHORT for item in ("--set", override)]]) == 0
     summary = json.loads((out / "crosscheck.json").read_text())
+    assert list(summary) == [key.name for key in CROSSCHECK_KEYS]  # every key declared, in order
     for key in ("rms_path_difference_mm", "max_slip_speed_mm_s"):
         assert math.isfinite(summary[key])
-    assert set(summary["slip_distance_mm"]) == {"L", "R"}
+    assert set(summary["slip_distance_mm"]) == set(summary["slip_ratio"]) == {"L", "R"}
+    for key in ("rms_normal_force_difference_n", "max_normal_force_difference_n"):
+        assert set(summary[key]) == {"L", "R", "C"} and all(math.isfinite(value) for value in summary[key].values())
+    assert set(summary["rms_friction_demand_difference"]) == set(summary["rms_tangential_force_difference_n"]) == {"L", "R"}
+    # standing at μ = 1.5: the same forces sample by sample (the model at MuJoCo's state), no slip on either side
+    assert max(summary["max_normal_force_difference_n"].values()) < 0.5
+    assert summary["no_slip_verdicts"]["agree"] and not summary["no_slip_verdicts"]["mujoco_slides"]
     assert summary["model"]["status"] == summary["mujoco"]["status"] == "completed"
     assert summary["rms_path_difference_mm"] < 0.1
     for plant in ("model", "mujoco"):
