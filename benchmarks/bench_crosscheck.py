@@ -61,28 +61,48 @@ def _row(name: str, friction: float) -> dict:
            "rms_friction_demand_difference": summary["rms_friction_demand_difference"],
            "model_friction_demand_max": summary["model_friction_demand_max"],
            "mujoco_friction_demand_max": summary["mujoco_friction_demand_max"],
-           **{key: verdicts[key] for key in ("model_predicts_slip", "model_first_slip_s", "mujoco_slides",
-                                            "mujoco_max_slip_ratio", "agree")},
+           **{key: verdicts[key] for key in ("model_predicts_slip", "model_first_slip_s", "model_slip_fraction",
+                                            "model_friction_needed_max", "mujoco_slides", "mujoco_max_slip_ratio",
+                                            "agree", "samples")},
+           "contact_violation_fraction": summary["contact_violation_fraction"],
            "wall_time_model_s": model["wall_time_s"], "wall_time_mujoco_s": mujoco["wall_time_s"],
            "engine_model": model["engine"], "engine_mujoco": mujoco["engine"],
            "load_average": load}
-    row["wall_time_ratio"] = row["wall_time_mujoco_s"] / row["wall_time_model_s"]
-    max_ratio = max((value for value in row["slip_ratio"].values() if value is not None), default=None)
-    row["max_slip_ratio"] = max_ratio
-    row["max_slip_distance_mm"] = max(row["slip_distance_mm"].values())
-    row["max_rms_normal_force_difference_n"] = max(row["rms_normal_force_difference_n"].values())
-    row["verdict_model"] = "slips" if row["model_predicts_slip"] else "rolls"
-    row["verdict_mujoco"] = "slides" if row["mujoco_slides"] else "rolls"
     return json.loads(json.dumps(row, default=_finite), parse_constant=lambda _: None)
+
+
+def _display(row: dict) -> dict:
+    """The row with the lists and words the docs' tables show (derived from its own values)."""
+    wheels, contacts = ("L", "R"), ("L", "R", "C")
+    return {**row, "statuses": f"{row['status_model']} / {row['status_mujoco']}",
+            "path_difference_mm": [row["rms_path_difference_mm"], row["max_path_difference_mm"]],
+            "slip_distance": [row["slip_distance_mm"][wheel] for wheel in wheels],
+            "slip_ratios": [row["slip_ratio"][wheel] for wheel in wheels],
+            "model_demand": [row["model_friction_demand_max"][wheel] for wheel in wheels],
+            "mujoco_demand": [row["mujoco_friction_demand_max"][wheel] for wheel in wheels],
+            "min_normal_force_mujoco": [row["min_normal_force_mujoco_n"][contact] for contact in contacts],
+            "rms_normal_force_difference": [row["rms_normal_force_difference_n"][contact] for contact in contacts],
+            "demand_difference": [row["rms_friction_demand_difference"][wheel] for wheel in wheels],
+            "wall_times": [row["wall_time_model_s"], row["wall_time_mujoco_s"]],
+            "wall_time_ratio": row["wall_time_mujoco_s"] / row["wall_time_model_s"],
+            "verdict_model": "slips" if row["model_predicts_slip"] else "rolls",
+            "verdict_mujoco": "slides" if row["mujoco_slides"] else "rolls"}
 
 
 def _write(filename: str, rows: list[dict], how: str) -> None:
     document = {"machine": machine(), "commit": commit(), "date": time.strftime("%Y-%m-%d"), "how": how,
-                "sliding_fraction": SLIDING_DISTANCE_FRACTION, "rows": rows}
+                "sliding_fraction": SLIDING_DISTANCE_FRACTION, "rows": [_display(row) for row in rows]}
     (RESULTS / filename).write_text(json.dumps(document, indent=2, allow_nan=False) + "\n")
 
 
 def main(parts: list[str]) -> None:
+    if "refresh" in parts:  # re-derive the display fields of the files written (after a change to _display)
+        for filename in ("friction_sweep.json", "crosscheck_table.json"):
+            path = RESULTS / filename
+            if path.exists():
+                document = json.loads(path.read_text())
+                document["rows"] = [_display(row) for row in document["rows"]]
+                path.write_text(json.dumps(document, indent=2, allow_nan=False) + "\n")
     for part, cases, filename in (("sweep", SWEEP, "friction_sweep.json"), ("table", TABLE, "crosscheck_table.json")):
         if part not in parts:
             continue

@@ -419,6 +419,16 @@ class MetricKeys(SphinxDirective):
                       caption="Generated from momaslope.analysis.metrics.METRIC_KEYS")]
 
 
+class CrosscheckKeys(SphinxDirective):
+    """``.. crosscheck-keys::`` — the keys of ``crosscheck.json`` from ``momaslope.runs.crosscheck.CROSSCHECK_KEYS``."""
+
+    def run(self):
+        from momaslope.runs.crosscheck import CROSSCHECK_KEYS
+        rows = [[nodes.literal(text=key.name), key.unit, inline(key.meaning, env=self.env)] for key in CROSSCHECK_KEYS]
+        return [table(["key", "unit", "meaning"], rows, widths=[30, 8, 62],
+                      caption="Generated from momaslope.runs.crosscheck.CROSSCHECK_KEYS")]
+
+
 class OutputFiles(SphinxDirective):
     """``.. output-files::`` — every file momaslope writes, from ``momaslope.runs.catalog.OUTPUT_FILES``."""
 
@@ -476,8 +486,8 @@ def format_value(value, spec: str) -> str:
         if isinstance(value, float) and not math.isfinite(value):
             return str(value)
         return format(value, spec) if spec else f"{value:.4g}"
-    if isinstance(value, list) and all(isinstance(item, (int, float)) for item in value):
-        return ", ".join(format_value(item, spec) for item in value)
+    if isinstance(value, list) and all(item is None or isinstance(item, (int, float)) for item in value):
+        return " / ".join(format_value(item, spec) for item in value)
     return str(value)
 
 
@@ -661,6 +671,7 @@ def setup(app):
     app.add_directive("metric-keys", MetricKeys)
     app.add_directive("output-files", OutputFiles)
     app.add_directive("json-table", JsonTable)
+    app.add_directive("crosscheck-keys", CrosscheckKeys)
     app.add_directive("package-layers", PackageLayers)
     app.connect("missing-reference", resolve_public_alias)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

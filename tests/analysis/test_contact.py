@@ -11,7 +11,9 @@ from momaslope import ScenarioError, SlopeModel, load_scenario
 from momaslope.analysis.contact import contact_metrics
 from momaslope.cli import main
 from momaslope.sim.contact_log import contact_columns
-from momaslope.sim.log_layout import CONTACT_COLUMNS, LogLayout, column_names
+from momaslope.sim.log_layout import (CONTACT_COLUMNS, CONTACT_NEEDED, CONTACT_TANGENTIAL_LAT, CONTACT_TANGENTIAL_LONG,
+                                      LogLayout,
+                                      column_names)
 from momaslope.sim.loop import LoopPlan, run_loop
 from momaslope.sim.plants import ModelPlant
 from momaslope.sim.result import Result, SimulationSettings
@@ -113,7 +115,8 @@ def test_metrics_on_hand_made_columns():
                "friction_demand_right": np.array([0.5, 0.7, math.inf, 0.85]),
                "zmp_x_m": np.zeros(4), "zmp_y_m": np.zeros(4),
                "zmp_margin_m": np.array([0.05, 0.02, -0.01, 0.03]),
-               "force_angle_measure": np.array([3.0, 1.0, -0.5, 2.0])}
+               "force_angle_measure": np.array([3.0, 1.0, -0.5, 2.0]),
+               **{name: np.zeros(4) for name in (*CONTACT_TANGENTIAL_LONG, *CONTACT_TANGENTIAL_LAT, CONTACT_NEEDED)}}
     result = Result(columns=columns, status="completed", failure=None, wall_time_s=1.0, simulated_s=0.3,
                     settings=SimulationSettings(duration_s=0.3, control_period_s=0.1))
     metrics = contact_metrics(result, friction=0.8)

@@ -198,11 +198,16 @@ def test_tables_from_files_name_their_files():
     assert names_file(text_of(built_page("guide/running.html")), "docs/_build/gallery-runs/paper-short/metrics.json")
 
 
-def test_mujoco_page_has_no_slip_figures_and_says_why():
+def test_mujoco_page_reads_its_slip_figures_from_files_and_keeps_the_1000x_ones_out():
     text = text_of(built_page("guide/mujoco.html"))
-    assert "Slip figures: re-measured in issue 24" in text
+    assert "A correction." in text
+    # the figures an earlier manual typed in, 1000 times the logged values, stay out
     for figure in ("7–17 mm/s", "105 / 118", "105 mm", "118 mm", "15 %", "−6.0 mm/s", "-6.0 mm/s"):
         assert figure not in text, figure
+    # every measured table of the page names the file it was read from
+    for name in ("benchmarks/results/slip_mechanism.json", "benchmarks/results/mujoco_speed.json",
+                 "benchmarks/results/friction_sweep.json", "benchmarks/results/crosscheck_table.json"):
+        assert re.search(rf"\(from\s+{re.escape(name)}\s*\)", text), name
 
 
 # ------------------------------------------------------------------------------------------------ in a browser

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from momaslope import SlopeModel
-from momaslope.model.contact import critical_slopes, slope_wrench
+from momaslope.model.contact import critical_slopes, friction_needed, slope_wrench
 from momaslope.model.kinematics import dh_transform, rot_z
 from momaslope.model.pinocchio_model import GRAVITY
 from momaslope.robot import RigidBody
@@ -147,6 +147,33 @@ def test_tangential_forces_agree_with_wrench_and_lambda(robot, rng):
         np.testing.assert_allclose([long_l, long_r, lat_l + lat_r], [lam[0], lam[1], -lam[2]], atol=1e-8)
         np.testing.assert_allclose(state.tau, tau, atol=1e-9)
         assert lat_l * state.normal[1] == pytest.approx(lat_r * state.normal[0], abs=1e-8)
+
+
+def test_friction_needed_is_the_best_lateral_split(rng):
+    """μ_min against a brute-force search over the lateral split, including splits outside [0, L]; it never
+    exceeds the proportional split's max μ_req and equals it with no lateral force."""
+    for _ in range(200):
+        longitudinal, lateral, normal = rng.normal(size=2) * 20, rng.normal() * 30, rng.uniform(1, 100, size=2)
+        shares = np.linspace(-1.0, 2.0, 300_001)
+        ratios = np.maximum(np.hypot(longitudinal[0], shares * lateral) / normal[0],
+                            np.hypot(longitudinal[1], (1 - shares) * lateral) / normal[1])
+        needed = friction_needed(longitudinal, lateral, normal)
+        assert needed <= ratios.min() + 1e-12  # no split on the grid does better: the optimum ...
+        assert needed == pytest.approx(ratios.min(), rel=1e-5)  # ... to the grid's resolution
+        proportional = np.hypot(longitudinal, lateral * normal / normal.sum()) / normal
+        assert needed <= proportional.max() + 1e-12
+        assert friction_needed(longitudinal, 0.0, normal) == pytest.approx((np.abs(longitudinal) / normal).max())
+    assert friction_needed(np.ones(2), 1.0, np.array([10.0, 0.0])) == math.inf
+
+
+def test_the_contact_state_carries_the_friction_needed(robot, rng):
+    model = SlopeModel(robot, 30.0)
+    zeta, qdot = random_configuration(rng, model), rng.normal(size=6)
+    qddot = model.forward_dynamics(zeta, qdot, rng.normal(size=6) * 5)
+    state = model.contact_forces(zeta, qdot, qddot)
+    assert state.friction_needed == friction_needed(state.tangential[:, 0], state.tangential[:, 1].sum(),
+                                                     state.normal[:2])
+    assert state.friction_needed <= state.friction_demand.max() + 1e-12
 
 
 def test_zmp_is_the_centre_of_pressure(robot, rng):

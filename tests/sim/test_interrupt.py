@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from momaslope.errors import RunInterrupted
-from momaslope.sim import compiled_loop, law_stepper, python_loop
+from momaslope.sim import compiled_loop, mujoco_loop, python_loop
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 from momaslope.sim.result import RunStatus
@@ -16,7 +16,7 @@ from momaslope.sim.result import RunStatus
 @pytest.mark.parametrize("controller, engine, plant, stop_after_s, exception", [  # each after its first chunk
     ("computed-torque", "python", "model", python_loop.CHUNK_STEPS * 1e-5, KeyboardInterrupt()),
     ("pid", "compiled", "model", compiled_loop.CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),
-    ("pid", "compiled", "mujoco", law_stepper.CHUNK_STEPS * 1e-5, KeyboardInterrupt()),
+    ("pid", "compiled", "mujoco", mujoco_loop.CHUNK_STEPS * 1e-5, KeyboardInterrupt()),
     ("pid", "python", "mujoco", python_loop.CHUNK_STEPS * 1e-5, RunInterrupted(signal.SIGTERM)),
 ])
 def test_an_interrupt_keeps_the_log_so_far(controller, engine, plant, stop_after_s, exception):

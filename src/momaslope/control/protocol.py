@@ -96,7 +96,7 @@ class CompiledSignals(NamedTuple):
 @runtime_checkable
 class CompiledController(Controller, Protocol):
     """A controller whose law can run inside the compiled loops (:mod:`momaslope.sim.compiled_loop`, and on
-    MuJoCo :mod:`momaslope.sim.law_stepper`): its law as plain arrays for
+    MuJoCo :mod:`momaslope.sim.mujoco_loop`): its law as plain arrays for
     :func:`~momaslope.control.law.control_step`, and the state the loops carry in its place.
 
     :meth:`compiled_law` may return None (then the controller runs on the Python loop only, and

@@ -19,7 +19,10 @@ Lateral (along Y_m): the total is −λ₃ (eq. 6); rigid-body statics does not 
 **Assumption:** it is split in proportion to the wheels' normal loads (both wheels then use the same
 fraction of their lateral grip); equally if their sum is not positive.
 
-**Measures.** Friction demand μ_req = |tangential| / N per wheel (∞ when N ≤ 0); the zero-moment point
+**Measures.** Friction demand μ_req = |tangential| / N per wheel (∞ when N ≤ 0), with the lateral split above;
+the friction needed, μ_min = min over the splits l_L + l_R = −λ₃ of max_w ‖(λ_w, l_w)‖/N_w: the least μ with
+which both wheels can roll, the split being statically free (μ_min ≤ max μ_req; the two are equal going
+straight, and a turn across the slope, which loads one wheel more, tells them apart); the zero-moment point
 (centre of pressure) on the surface and its signed distance to the support triangle (positive inside,
 the distance to the nearest edge; negative outside, minus the distance to the triangle); the force-angle
 stability measure of Papadopoulos & Rey: for each tip-over axis â_i (an edge of the triangle) with l_i the
@@ -41,7 +44,7 @@ import pinocchio as pin
 from .kinematics import euler_zyz, euler_zyz_rate_matrix, rot_z
 
 __all__ = ["ContactState", "CriticalSlopes", "CONTACT_NAMES", "TIP_AXES", "contact_points", "slope_wrench",
-           "resolve_normal_forces", "zmp_margin", "force_angle_measure", "contact_forces",
+           "resolve_normal_forces", "friction_needed", "zmp_margin", "force_angle_measure", "contact_forces",
            "static_center_of_mass", "critical_slopes"]
 
 CONTACT_NAMES = ("left", "right", "caster")
@@ -58,6 +61,8 @@ class ContactState:
     normal : (3,) normal forces [left, right, caster] along +Z_S (N).
     tangential : (2, 2) wheel forces [wheel][longitudinal along X_m, lateral along Y_m] (N).
     friction_demand : (2,) μ_req = ‖tangential‖ / normal per wheel (∞ where normal ≤ 0).
+    friction_needed : the least μ with which both wheels roll, the lateral force split at best (∞ if a wheel's
+        normal force ≤ 0; :func:`friction_needed`).
     zmp : (2,) zero-moment point on the surface, slope frame S (m); NaN if the total normal force ≤ 0.
     zmp_margin : signed distance of the ZMP to the support triangle (m, negative outside).
     force_angle : the force-angle stability measure, min over the three tip-over axes (N·m·rad).
@@ -70,6 +75,7 @@ class ContactState:
     normal: np.ndarray
     tangential: np.ndarray
     friction_demand: np.ndarray
+    friction_needed: float
     zmp: np.ndarray
     zmp_margin: float
     force_angle: float
@@ -159,6 +165,39 @@ def resolve_normal_forces(force_z: float, moment_x: float, moment_y: float, *, t
     wheels = force_z - caster
     difference = 2.0 * moment_x / track
     return np.array([(wheels + difference) / 2.0, (wheels - difference) / 2.0, caster])
+
+
+def friction_needed(longitudinal: np.ndarray, lateral_total: float, normal: np.ndarray) -> float:
+    """μ_min = min over l_L + l_R = ``lateral_total`` of max_w ‖(t_w, l_w)‖ / N_w for the two wheels.
+
+    ``longitudinal`` (2,) the wheels' forces along X_m (N, fixed by their torque balances), ``lateral_total`` the
+    lateral force the slope must supply (N, −λ₃ of eq. 6), ``normal`` (2,) the wheels' normal forces (N). With
+    l_L = s·L, s ∈ [0, 1]: the left wheel's ratio grows with s and the right's shrinks, so the optimum is where
+    they meet, or an end of the interval (a split outside it only raises both). ∞ if a normal force is ≤ 0.
+    """
+    if normal[0] <= 0.0 or normal[1] <= 0.0:
+        return math.inf
+
+    def gap(fraction):
+        left = math.hypot(longitudinal[0], fraction * lateral_total) / normal[0]
+        right = math.hypot(longitudinal[1], (1.0 - fraction) * lateral_total) / normal[1]
+        return left, right
+
+    left, right = gap(0.0)
+    if left >= right:
+        return left
+    left, right = gap(1.0)
+    if right >= left:
+        return right
+    low, high = 0.0, 1.0
+    for _ in range(60):  # bisection to 1e-18 of the interval
+        middle = 0.5 * (low + high)
+        left, right = gap(middle)
+        if left < right:
+            low = middle
+        else:
+            high = middle
+    return max(gap(0.5 * (low + high)))
 
 
 def _segment_distance(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
@@ -265,6 +304,7 @@ def contact_forces(model, zeta: np.ndarray, qdot: np.ndarray, qddot: np.ndarray,
     with np.errstate(divide="ignore", invalid="ignore"):
         demand = np.where(wheels > 0, np.linalg.norm(tangential, axis=1) / np.where(wheels > 0, wheels, 1.0),
                           math.inf)
+    needed = friction_needed(multipliers[:2], -multipliers[2], wheels)
     if force_m[2] > 0:
         zmp_local = np.array([-moment_m[1], moment_m[0]]) / force_m[2]
         zmp = ground_point[:2] + rotation[:2, :2] @ zmp_local
@@ -273,7 +313,7 @@ def contact_forces(model, zeta: np.ndarray, qdot: np.ndarray, qddot: np.ndarray,
     margin = zmp_margin(zmp, points[:, :2])
     moment_com = moment_origin - _cross(center_of_mass, force)
     measure, angles = force_angle_measure(points, center_of_mass, -force, -moment_com)
-    return ContactState(normal=normal, tangential=tangential, friction_demand=demand, zmp=zmp,
+    return ContactState(normal=normal, tangential=tangential, friction_demand=demand, friction_needed=needed, zmp=zmp,
                         zmp_margin=margin, force_angle=measure, force_angles=angles, force=force,
                         moment=moment, points=points, tau=tau)
 

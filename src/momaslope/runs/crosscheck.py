@@ -26,9 +26,12 @@ Summary quantities:
   friction the no-slip model needs), ``mujoco_friction_demand_max`` the largest |F_t|/N on MuJoCo;
   ``model_caster_normal_negative_fraction`` — the fraction of the model run in which its caster would have to
   pull on the slope (in reality: lift);
-* ``no_slip_verdicts`` — where no-slip breaks: the model predicts slip when μ_req > μ at a sample of its run;
-  MuJoCo slides when a wheel's contact slid more than :data:`SLIDING_DISTANCE_FRACTION` of the distance it
-  rolled; ``agree`` says whether the two verdicts are the same;
+* ``no_slip_verdicts`` — where no-slip breaks: the model predicts slip when the friction it needs (the least μ
+  with which both wheels roll, the lateral force shared at best: ``friction_needed``; the per-wheel μ_req share it
+  in proportion to the loads, and overstate it in a turn) exceeds μ at a sample of its run; MuJoCo slides when a
+  wheel's contact slid more than :data:`SLIDING_DISTANCE_FRACTION` of the distance it rolled; ``agree`` says
+  whether the two verdicts are the same; and sample by sample on the MuJoCo run, the model's friction needed at
+  that state against MuJoCo's wheels at their friction cones;
 * tracking errors of both runs, the contact violations, lift-off and tilt on MuJoCo, both wall times.
 """
 
@@ -43,7 +46,9 @@ import numpy as np
 from ..analysis.metrics import MetricKey
 from ..model import SlopeModel
 from ..sim.contact_log import contact_columns
-from ..sim.log_layout import (CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_TANGENTIAL_LAT, CONTACT_TANGENTIAL_LONG,
+from ..mujoco.robot import SLIDING_FRACTION
+from ..sim.log_layout import (CONTACT_DEMAND, CONTACT_NEEDED, CONTACT_NORMAL, CONTACT_TANGENTIAL_LAT,
+                              CONTACT_TANGENTIAL_LONG,
                               MUJOCO_CONTACTS, MUJOCO_END_EFFECTOR, MUJOCO_FRICTION, MUJOCO_FRICTION_LAT,
                               MUJOCO_FRICTION_LONG, MUJOCO_LIFTOFF, MUJOCO_NORMAL, MUJOCO_SLIP_DISTANCE,
                               MUJOCO_SLIP_LAT, MUJOCO_SLIP_LONG, MUJOCO_TILT, MUJOCO_VIOLATION, MUJOCO_WHEELS)
@@ -90,9 +95,13 @@ CROSSCHECK_KEYS = (
     MetricKey("mujoco_friction_demand_max", "", f"largest |F_t|/N on MuJoCo, {_PER_WHEEL}"),
     MetricKey("model_friction_demand_max", "", f"largest μ_req along the model run, {_PER_WHEEL}"),
     MetricKey("model_caster_normal_negative_fraction", "", "fraction of the model run with a negative caster normal force"),
-    MetricKey("no_slip_verdicts", "", "model_predicts_slip (μ_req > μ at a sample), model_first_slip_s, "
-                                      "mujoco_slides (slip ratio above sliding_fraction), mujoco_max_slip_ratio, "
-                                      "sliding_fraction, agree"),
+    MetricKey("no_slip_verdicts", "", "model_predicts_slip (the friction needed > μ at a sample of the model run), "
+                                      "model_first_slip_s, model_slip_fraction (of its samples), "
+                                      "model_friction_needed_max, mujoco_slides (a slip ratio above "
+                                      "sliding_fraction), mujoco_max_slip_ratio, sliding_fraction, agree; samples: "
+                                      "on the MuJoCo run, how many samples were compared, at how many the model "
+                                      "needs more than μ at MuJoCo's state (model_slip), at how many a MuJoCo wheel's "
+                                      "friction is at the cone (mujoco_at_cone), and both"),
     MetricKey("contact_violation_fraction", "", "fraction of MuJoCo's samples with a contact violation"),
     MetricKey("first_contact_violation_s", "s", "the first one (null if none)"),
     MetricKey("first_contact_violation", "", "what it was"),
@@ -154,6 +163,10 @@ def _contact_differences(plant: SlopeModel, mujoco_result: Result, stride: int) 
     lat = stack(model, CONTACT_TANGENTIAL_LAT) - stack(columns, MUJOCO_FRICTION_LAT)
     mujoco_demand = _demand(stack(columns, MUJOCO_FRICTION[:2]), stack(columns, MUJOCO_NORMAL[:2]))
     model_demand = stack(model, CONTACT_DEMAND)
+    needed = np.asarray(model[CONTACT_NEEDED])[rows]
+    friction = float(mujoco_result.metadata.get("friction", math.nan))
+    at_cone = (stack(columns, MUJOCO_FRICTION[:2]) >= SLIDING_FRACTION * friction * stack(columns, MUJOCO_NORMAL[:2])) \
+        & (stack(columns, MUJOCO_NORMAL[:2]) > 0)
     both = np.isfinite(mujoco_demand) & np.isfinite(model_demand)
     demand = np.where(both, model_demand - mujoco_demand, np.nan)
     return {
@@ -171,24 +184,33 @@ def _contact_differences(plant: SlopeModel, mujoco_result: Result, stride: int) 
                     "mujoco_longitudinal": stack(columns, MUJOCO_FRICTION_LONG),
                     "model_lateral": stack(model, CONTACT_TANGENTIAL_LAT),
                     "mujoco_lateral": stack(columns, MUJOCO_FRICTION_LAT),
-                    "model_demand": model_demand, "mujoco_demand": mujoco_demand}}
+                    "model_demand": model_demand, "mujoco_demand": mujoco_demand, "model_needed": needed,
+                    "mujoco_at_cone": at_cone.any(axis=1)}}
 
 
-def _verdicts(times: np.ndarray, demand: np.ndarray, friction: float, slip_mm, rolled_mm) -> dict:
-    """Where no-slip breaks, by the model (μ_req > μ at a sample of its run, ``times`` (N,) and ``demand`` (N, 2), at a
-    loaded wheel: a lifted one is tipping, not slipping) and by MuJoCo (a wheel's contact slid more than
-    SLIDING_DISTANCE_FRACTION of what it rolled)."""
-    slipping = np.nonzero((np.isfinite(demand) & (demand > friction)).any(axis=1))[0] if demand.size \
-        else np.zeros(0, dtype=int)
+def _verdicts(times: np.ndarray, needed: np.ndarray, friction: float, slip_mm, rolled_mm, series: dict) -> dict:
+    """Where no-slip breaks (module docstring): by the model, the friction needed along its run (``times``,
+    ``needed``: the least μ with which both wheels roll; a lifted wheel, ∞, is tipping, not slipping) against μ;
+    by MuJoCo, the distance its wheels' contacts slid against SLIDING_DISTANCE_FRACTION of what they rolled. And
+    sample by sample on the MuJoCo run: the model's friction needed at MuJoCo's state against μ, and whether a
+    MuJoCo wheel's friction force is at the cone (sliding) at that sample."""
+    slipping = np.nonzero(np.isfinite(needed) & (needed > friction))[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratios = np.where(rolled_mm > 0, slip_mm / np.where(rolled_mm > 0, rolled_mm, 1.0),
                           np.where(slip_mm > 0, math.inf, 0.0))
     predicts = bool(slipping.size)
     slides = bool(np.any(ratios > SLIDING_DISTANCE_FRACTION))
+    model_at = np.isfinite(series["model_needed"]) & (series["model_needed"] > friction)
+    mujoco_at = series["mujoco_at_cone"]
+    finite_needed = needed[np.isfinite(needed)]
     return {"model_predicts_slip": predicts,
             "model_first_slip_s": float(times[slipping[0]]) if predicts else None,
+            "model_slip_fraction": float(slipping.size / needed.size) if needed.size else math.nan,
+            "model_friction_needed_max": float(finite_needed.max()) if finite_needed.size else math.nan,
             "mujoco_slides": slides, "mujoco_max_slip_ratio": float(np.max(ratios)) if ratios.size else math.nan,
-            "sliding_fraction": SLIDING_DISTANCE_FRACTION, "agree": predicts == slides}
+            "sliding_fraction": SLIDING_DISTANCE_FRACTION, "agree": predicts == slides,
+            "samples": {"compared": int(model_at.size), "model_slip": int(model_at.sum()),
+                        "mujoco_at_cone": int(mujoco_at.sum()), "both": int((model_at & mujoco_at).sum())}}
 
 
 def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: Result, *,
@@ -211,6 +233,7 @@ def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: R
         contact_columns(model_result, plant)  # the model's contact forces (momaslope.model.contact)
     model_normal = np.column_stack([model_columns[name] for name in CONTACT_NORMAL])[samples].reshape(-1, 3)
     demand = np.column_stack([model_columns[name] for name in CONTACT_DEMAND])[samples].reshape(-1, 2)
+    needed = np.asarray(model_columns[CONTACT_NEEDED])[samples]
     mujoco_normal = np.column_stack([columns[name] for name in MUJOCO_NORMAL])
     time = mujoco_result.time
     friction = float(mujoco_result.metadata.get("friction", math.nan))
@@ -246,7 +269,7 @@ def crosscheck_summary(plant: SlopeModel, model_result: Result, mujoco_result: R
         **differences,
         "model_friction_demand_max": _per(MUJOCO_WHEELS, demand, np.max),  # ∞ where a wheel lifted
         "model_caster_normal_negative_fraction": float((model_normal[:, 2] < 0).mean()) if demand.size else math.nan,
-        "no_slip_verdicts": _verdicts(model_result.time[samples], demand, friction, slip_mm, rolled_mm),
+        "no_slip_verdicts": _verdicts(model_result.time[samples], needed, friction, slip_mm, rolled_mm, series),
         "contact_violation_fraction": float(violations.mean()) if time.size else math.nan,
         "first_contact_violation_s": mujoco_result.metadata.get("first_contact_violation_s"),
         "first_contact_violation": mujoco_result.metadata.get("first_contact_violation"),
@@ -297,7 +320,7 @@ def _table_rows(summary: dict) -> list[tuple[str, str, str]]:
               f"{number(demand_difference['L'], 4)} / {number(demand_difference['R'], 4)}; "
               f"{number(mujoco_demand['L'], 3)} / {number(mujoco_demand['R'], 3)}")]
     verdicts = summary["no_slip_verdicts"]
-    rows += [("no-slip breaks (model: μ_req > μ; MuJoCo: slid > "
+    rows += [("no-slip breaks (model: friction needed > μ; MuJoCo: slid > "
               f"{100 * verdicts['sliding_fraction']:g} % of the distance)",
               "yes" if verdicts["model_predicts_slip"] else "no", "yes" if verdicts["mujoco_slides"] else "no"),
              ("time with a contact violation (fraction)", "", number(summary["contact_violation_fraction"], 4)),
@@ -343,6 +366,7 @@ def _figure(path: Path, model_result: Result, mujoco_result: Result, series: dic
     for i, wheel in enumerate(MUJOCO_WHEELS):
         line, = axes[1, 2].plot(time, contact["mujoco_demand"][:, i], label=f"{wheel} MuJoCo |F_t|/N")
         axes[1, 2].plot(time, contact["model_demand"][:, i], ":", color=line.get_color(), label=f"{wheel} model μ_req")
+    axes[1, 2].plot(time, contact["model_needed"], color="0.3", lw=0.8, label="model, friction needed")
     axes[1, 2].axhline(series["friction"], color="k", lw=0.8, label="μ")
     axes[1, 2].set(xlabel="time (s)", ylabel="", title="friction demand")
     axes[1, 2].legend(fontsize=8, ncol=2)

@@ -24,7 +24,7 @@ __all__ = ["contact_rows", "contact_columns", "first_violation", "contact_violat
 
 def contact_rows(plant: SlopeModel, zeta: np.ndarray, qdot: np.ndarray, tau: np.ndarray,
                  force: np.ndarray) -> np.ndarray:
-    """The :data:`~momaslope.sim.log_layout.CONTACT_COLUMNS` (N, μ, m, N·m·rad, N) at N logged samples, (N, 13).
+    """The :data:`~momaslope.sim.log_layout.CONTACT_COLUMNS` (N, μ, m, N·m·rad, N, μ) at N logged samples, (N, 14).
 
     ``zeta`` (N, n+5), ``qdot`` (N, n+2) the logged state; ``tau`` (N, n+2) the total actuator torque τ + τ_dist;
     ``force`` (N, 6) F_ext. μ_req is ∞ where a wheel's normal force is ≤ 0; the ZMP is NaN where the total normal
@@ -37,7 +37,7 @@ def contact_rows(plant: SlopeModel, zeta: np.ndarray, qdot: np.ndarray, tau: np.
         qddot = dynamics.forward_dynamics(z, qd, np.ascontiguousarray(tau[index]), f)
         state = plant.contact_forces(z, qd, qddot, f)
         rows[index] = [*state.normal, *state.friction_demand, *state.zmp, state.zmp_margin, state.force_angle,
-                       *state.tangential[:, 0], *state.tangential[:, 1]]
+                       *state.tangential[:, 0], *state.tangential[:, 1], state.friction_needed]
     return rows
 
 

@@ -1,8 +1,9 @@
 """Which loop runs a scenario, and why not the compiled one: the one engine decision.
 
 ``run``, ``validate``, the resource estimate and the long-run warning all ask :func:`choose_engine`. The
-compiled engine is the compiled loop on the model plant (:mod:`.compiled_loop`) and the compiled law on the
-MuJoCo plant (:mod:`.law_stepper`); the Python engine is the Python loop (:mod:`.python_loop`) on either.
+compiled engine is the compiled loop on the model plant (:mod:`.compiled_loop`) and the compiled MuJoCo loop on
+the MuJoCo plant (:mod:`.mujoco_loop`; :data:`momaslope.sim.run.COMPILED_STEPPERS`); the Python engine is the
+Python loop (:mod:`.python_loop`) on either.
 The compiled engine needs a sampled controller, a controller with a compiled law
 (:class:`~momaslope.control.protocol.CompiledController` whose ``compiled_law()`` is not None) and a sampled
 reference (``integration.reference_step_s`` > 0). What a control step costs on each engine is read from the

@@ -34,7 +34,8 @@ import numpy as np
 
 __all__ = ["LogLayout", "RunLog", "BLOCKS", "POSE_NAMES", "POSITION_NAMES", "EULER_NAMES", "FORCE_NAMES",
            "CONTACT_COLUMNS", "CONTACT_NORMAL", "CONTACT_DEMAND", "CONTACT_ZMP", "CONTACT_ZMP_MARGIN",
-           "CONTACT_FORCE_ANGLE", "CONTACT_TANGENTIAL_LONG", "CONTACT_TANGENTIAL_LAT", "MUJOCO_COLUMNS", "MUJOCO_WHEELS", "MUJOCO_CONTACTS", "MUJOCO_SLIP_LONG",
+           "CONTACT_FORCE_ANGLE", "CONTACT_TANGENTIAL_LONG", "CONTACT_TANGENTIAL_LAT", "CONTACT_NEEDED",
+           "MUJOCO_COLUMNS", "MUJOCO_WHEELS", "MUJOCO_CONTACTS", "MUJOCO_SLIP_LONG",
            "MUJOCO_SLIP_LAT", "MUJOCO_SLIP_DISTANCE", "MUJOCO_NORMAL", "MUJOCO_FRICTION", "MUJOCO_FRICTION_LONG",
            "MUJOCO_FRICTION_LAT", "MUJOCO_UNITS", "MUJOCO_LIFTOFF",
            "MUJOCO_TILT", "MUJOCO_VIOLATION", "MUJOCO_END_EFFECTOR", "SIGNAL_PREFIX", "column_names"]
@@ -46,15 +47,18 @@ POSITION_NAMES, EULER_NAMES = POSE_NAMES[:3], POSE_NAMES[3:]
 FORCE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 #: The model's contact block (:mod:`momaslope.sim.contact_log`): the normal forces [left, right, caster] (N),
 #: the drive wheels' friction demands μ_req, the ZMP on the slope (m), its signed margin to the support triangle
-#: (m), the force-angle stability measure, and the wheels' tangential forces [left, right] along the heading X_m
-#: and across it Y_m (N, the slope's force on the wheel; :class:`momaslope.model.contact.ContactState`).
+#: (m), the force-angle stability measure, the wheels' tangential forces [left, right] along the heading X_m
+#: and across it Y_m (N, the slope's force on the wheel; :class:`momaslope.model.contact.ContactState`) and the
+#: friction needed.
 CONTACT_NORMAL = ("normal_force_left_n", "normal_force_right_n", "normal_force_caster_n")
 CONTACT_DEMAND = ("friction_demand_left", "friction_demand_right")
 CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE = ("zmp_x_m", "zmp_y_m"), "zmp_margin_m", "force_angle_measure"
 CONTACT_TANGENTIAL_LONG = ("tangential_long_left_n", "tangential_long_right_n")
 CONTACT_TANGENTIAL_LAT = ("tangential_lat_left_n", "tangential_lat_right_n")
+#: The least μ with which both wheels roll, the lateral force shared at best (model.contact.friction_needed).
+CONTACT_NEEDED = "friction_needed"
 CONTACT_COLUMNS = (*CONTACT_NORMAL, *CONTACT_DEMAND, *CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE,
-                   *CONTACT_TANGENTIAL_LONG, *CONTACT_TANGENTIAL_LAT)
+                   *CONTACT_TANGENTIAL_LONG, *CONTACT_TANGENTIAL_LAT, CONTACT_NEEDED)
 #: MuJoCo's wheels and contacts as they name the ``mujoco`` block's columns.
 MUJOCO_WHEELS, MUJOCO_CONTACTS = ("L", "R"), ("L", "R", "C")
 #: The ``mujoco`` block (MuJoCo plant only), each name ending in its unit. Per wheel [L, R]: the slip velocity of

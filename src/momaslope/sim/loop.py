@@ -1,8 +1,9 @@
 """The one loop skeleton: the step and log plan, failure capture, result assembly and metadata of every run.
 
-Three steppers run a scenario — the Python loop (:mod:`.python_loop`), the compiled loop
-(:mod:`.compiled_loop`) and the compiled law on another plant (:mod:`.law_stepper`) — and each supplies only
-its stepping (:class:`Stepper`); :func:`run_loop` does the rest, the same way for all of them:
+Four steppers run a scenario — the Python loop (:mod:`.python_loop`), the compiled loop
+(:mod:`.compiled_loop`), the compiled MuJoCo loop (:mod:`.mujoco_loop`) and the compiled law on another plant
+(:mod:`.law_stepper`) — and each supplies only its stepping (:class:`Stepper`); :func:`run_loop` does the rest,
+the same way for all of them:
 
 * the plan (:class:`LoopPlan`): control steps k = 0 … N (k = N is the final sample at t = T), a log row every
   ``log_every``-th step, run in chunks of ``Stepper.chunk_steps`` between which Python reports progress and
