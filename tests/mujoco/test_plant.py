@@ -205,3 +205,20 @@ def test_compiled_law_on_mujoco_reproduces_the_python_controller(controller):
     for name, reference in python.items():
         scale = max(np.abs(reference).max(), 1e-3)
         np.testing.assert_allclose(compiled[name], reference, rtol=0, atol=1e-9 * scale, err_msg=name)
+
+
+def test_crosscheck_verdicts_agree_where_the_wheels_must_slide(tmp_path):
+    """μ = 0.5 on the paper's start (it needs ~0.8): the model flags slip at the first sample, MuJoCo slides,
+    and sample by sample the model's friction needed at MuJoCo's state exceeds μ where MuJoCo's wheels are at
+    their friction cones."""
+    from momaslope.runs.crosscheck import crosscheck
+    scenario = load_scenario("paper", overrides=[*SHORT, "duration_s=0.04", "ground.friction=0.5",
+                                                 "disturbances.force.enabled=false"])
+    summary = crosscheck(scenario, tmp_path / "cc", figures=False).summary
+    verdicts = summary["no_slip_verdicts"]
+    assert verdicts["model_predicts_slip"] and verdicts["model_first_slip_s"] == 0.0
+    assert verdicts["mujoco_slides"] and verdicts["agree"]
+    assert verdicts["model_friction_needed_max"] > 0.5
+    samples = verdicts["samples"]
+    assert samples["mujoco_at_cone"] > 0.5 * samples["compared"]
+    assert samples["both"] >= samples["mujoco_at_cone"] - 1  # where MuJoCo slides the model says it must
