@@ -47,12 +47,11 @@ CASES = {  # name: (scenario, overrides, compiled?, a fragment of the reason whe
 }
 
 
-@pytest.mark.parametrize("plant", ["model", "mujoco"])
-@pytest.mark.parametrize("case", list(CASES))
+# (continuous mode on MuJoCo is refused by the schema: tests/mujoco/test_plant.py)
+@pytest.mark.parametrize("case, plant", [(case, plant) for case in CASES for plant in ("model", "mujoco")
+                                         if not (case == "continuous" and plant == "mujoco")])
 def test_the_run_takes_the_engine_validate_and_the_estimate_name(case, plant, capsys):
     name, overrides, compiled, reason = CASES[case]
-    if plant == "mujoco" and case == "continuous":
-        pytest.skip("the schema refuses continuous mode on MuJoCo (tested in tests/mujoco/test_plant.py)")
     overrides = [*REDUCED, *overrides, f'integration.plant="{plant}"']
     if name == "steep-redundant":
         overrides = [item for item in overrides if not item.startswith(("duration_s=0.02", "disturbances"))]

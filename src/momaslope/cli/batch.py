@@ -15,7 +15,9 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from ..sim.scenario import CONTROLLER_NAMES
+from ..control.registry import controller_names
+
+CONTROLLER_NAMES = controller_names()
 from ._common import UserError, cli, exit_if_interrupted, exit_if_interrupted_rows, locked
 from ._common import console as _console
 

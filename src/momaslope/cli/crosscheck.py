@@ -8,7 +8,9 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from ..sim.scenario import CONTROLLER_NAMES
+from ..control.registry import controller_names
+
+CONTROLLER_NAMES = controller_names()
 from ._common import UserError, cli
 from ._common import console as _console
 

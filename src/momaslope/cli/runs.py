@@ -60,8 +60,8 @@ def _summary_table(metrics: dict, title: str) -> Table:
 
 
 def _controller_choice():
-    from ..sim.scenario import CONTROLLER_NAMES
-    return click.Choice(CONTROLLER_NAMES)
+    from ..control.registry import controller_names
+    return click.Choice(controller_names())
 
 
 @cli.command("run")

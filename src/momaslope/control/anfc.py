@@ -18,6 +18,7 @@ from ._checks import nonnegative
 from .protocol import CompiledSignals, ControlOutput
 from .law import (CHI_BLOCKS, COMPENSATION_NFS, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, TASK_GAMMA, CompiledLaw,
                   chi_size, make_law_workspace)
+from .inputs import DEFAULT_INPUTS
 from .nfs import NeuralFuzzySystem
 from .task_space import TaskSpaceController
 
@@ -25,9 +26,6 @@ __all__ = ["ANFC", "DEFAULT_INPUTS", "INPUT_BLOCKS", "effective_rules", "RULES_S
 
 #: The ANFC's smoothness signals: 1/Σφ² of the last NFS evaluation (m,) and |Δĝ| of the last update (m,).
 RULES_SIGNAL, UPDATE_STEP_SIGNAL = "nfs_effective_rules", "g_hat_step"
-
-#: The paper's NFS input χ = [ζᵀ, ζ̇ᵀ, x_dᵀ, ẋ_dᵀ, ẍ_dᵀ]ᵀ (section 3; 36 inputs for n = 4).
-DEFAULT_INPUTS = ("zeta", "zeta_dot", "x_d", "x_d_dot", "x_d_ddot")
 
 #: Blocks that may make up χ (see :data:`momaslope.control.law.CHI_BLOCKS`).
 INPUT_BLOCKS = CHI_BLOCKS

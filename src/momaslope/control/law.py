@@ -23,6 +23,8 @@ from .._jit import kernel
 from ..model.compiled import task_space_force
 from ..model.kinematics import wrap_angle
 from ._nfs_kernels import nfs_adapt, nfs_value
+from .inputs import (BLOCK_QDOT, BLOCK_X, BLOCK_X_D, BLOCK_X_D_DDOT, BLOCK_X_D_DOT, BLOCK_X_DOT, BLOCK_X_GAMMA_DDOT,
+                     BLOCK_X_GAMMA_DOT, BLOCK_ZETA, BLOCK_ZETA_DOT, CHI_BLOCK_CODES, CHI_BLOCKS)
 
 __all__ = ["LawGains", "CompiledLaw", "LawWorkspace", "make_law_workspace", "control_step",
            "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "COMPENSATION_MODEL", "model_compensation", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE",
@@ -103,15 +105,6 @@ def make_law_workspace(n_q: int, n_task: int, n_inputs: int, *, with_parts: bool
 # Rows of the ``errors`` (2, 6) and ``task`` (3, m) arrays written by :func:`error_system`.
 ERRORS_E, ERRORS_E_DOT = 0, 1
 TASK_GAMMA, TASK_X_GAMMA_DOT, TASK_X_GAMMA_DDOT = 0, 1, 2
-
-#: Blocks that may make up the NFS input χ (section 3 of Liu & Li), and their kernel codes. ζ-space blocks
-#: have n+5 entries (``qdot``: n+2); task-space blocks one entry per controlled row. ``x_gamma_dot`` and
-#: ``x_gamma_ddot`` (ẋ_γ, ẍ_γ of eq. 11) are the arguments of g in eq. (12).
-CHI_BLOCKS = ("zeta", "zeta_dot", "qdot", "x", "x_dot", "x_d", "x_d_dot", "x_d_ddot", "x_gamma_dot",
-              "x_gamma_ddot")
-(BLOCK_ZETA, BLOCK_ZETA_DOT, BLOCK_QDOT, BLOCK_X, BLOCK_X_DOT, BLOCK_X_D, BLOCK_X_D_DOT, BLOCK_X_D_DDOT,
- BLOCK_X_GAMMA_DOT, BLOCK_X_GAMMA_DDOT) = range(len(CHI_BLOCKS))
-CHI_BLOCK_CODES = {name: code for code, name in enumerate(CHI_BLOCKS)}
 
 # Rows of the ``parts`` (N_PARTS, n+2) array of :func:`task_space_torque`: the torque of each term of (17).
 PART_COMPENSATION, PART_SWITCHING, PART_PROPORTIONAL, PART_INTEGRAL, PART_FORCE = range(5)

@@ -1,5 +1,11 @@
 """The integrated model: kinematics (eqs. 1, 2, DH), constraints (eqs. 3-5), dynamics (eqs. 6-9)."""
 
-from .slope_model import MAX_SLOPE_DEG, SlopeModel
+from momaslope._lazy import lazy_exports
 
-__all__ = ["SlopeModel", "MAX_SLOPE_DEG"]
+#: Every public name and the module that defines it (imported on first use).
+_EXPORTS = {
+    "SlopeModel": ".slope_model",
+    "MAX_SLOPE_DEG": ".slope_model",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -1,10 +1,25 @@
 """Robot descriptions (platform + DH or URDF arm), TOML loading with validation, builtin robots."""
 
-from .description import Arm, DHLink, Platform, RigidBody, RobotDescription, Wheels
-from .loader import builtin_robots, load_robot, robot_from_dict
-from .transform import combine_bodies, scaled_robot, with_payload
-from .urdf import ChainJoint, UrdfArm, UrdfMesh, UrdfMeshWarning
+from momaslope._lazy import lazy_exports
 
-__all__ = ["Arm", "DHLink", "Platform", "RigidBody", "RobotDescription", "Wheels", "ChainJoint", "UrdfArm",
-           "UrdfMesh", "UrdfMeshWarning", "builtin_robots", "combine_bodies", "load_robot", "robot_from_dict",
-           "scaled_robot", "with_payload"]
+#: Every public name and the module that defines it (imported on first use).
+_EXPORTS = {
+    "Arm": ".description",
+    "DHLink": ".description",
+    "Platform": ".description",
+    "RigidBody": ".description",
+    "RobotDescription": ".description",
+    "Wheels": ".description",
+    "ChainJoint": ".urdf",
+    "UrdfArm": ".urdf",
+    "UrdfMesh": ".urdf",
+    "UrdfMeshWarning": ".urdf",
+    "builtin_robots": ".loader",
+    "combine_bodies": ".transform",
+    "load_robot": ".loader",
+    "robot_from_dict": ".loader",
+    "scaled_robot": ".transform",
+    "with_payload": ".transform",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

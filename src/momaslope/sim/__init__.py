@@ -1,15 +1,28 @@
 """Simulation: reference trajectories, disturbances, scenario files, the build step, the closed-loop simulators."""
 
-from .build import RunSetup, build_run
-from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
-from .reference import SampledReference
-from .run import run_scenario
-from .scenario import Scenario, builtin_scenarios, load_scenario, scenario_to_toml
-from .python_loop import simulate
-from .result import Result, RunStatus, SimulationMode, SimulationSettings
-from .trajectory import TaskTrajectory, TrajectoryParameters, paper_trajectory_parameters
+from momaslope._lazy import lazy_exports
 
-__all__ = ["BandLimitedWhiteNoise", "Disturbances", "Result", "RunSetup", "RunStatus", "SampledReference",
-           "Scenario", "SimulationMode", "SimulationSettings", "StepForce", "TaskTrajectory",
-           "TrajectoryParameters", "build_run", "builtin_scenarios", "load_scenario", "paper_trajectory_parameters",
-           "run_scenario", "scenario_to_toml", "simulate"]
+#: Every public name and the module that defines it (imported on first use).
+_EXPORTS = {
+    "BandLimitedWhiteNoise": ".disturbances",
+    "Disturbances": ".disturbances",
+    "Result": ".result",
+    "RunSetup": ".build",
+    "RunStatus": ".result",
+    "SampledReference": ".reference",
+    "Scenario": ".scenario",
+    "SimulationMode": ".result",
+    "SimulationSettings": ".result",
+    "StepForce": ".disturbances",
+    "TaskTrajectory": ".trajectory",
+    "TrajectoryParameters": ".trajectory",
+    "build_run": ".build",
+    "builtin_scenarios": ".scenario",
+    "load_scenario": ".scenario",
+    "paper_trajectory_parameters": ".trajectory",
+    "run_scenario": ".run",
+    "scenario_to_toml": ".scenario",
+    "simulate": ".python_loop",
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -18,8 +18,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .._validation import first_error, read_toml_document
-from ..control.law import CHI_BLOCKS
-from ..control.anfc import DEFAULT_INPUTS
+from ..control.inputs import CHI_BLOCKS, DEFAULT_INPUTS
 from ..errors import ScenarioError
 from ..control.registry import PLUGIN, controller_names
 from .trajectory import TrajectoryParameters, TrajectoryTable

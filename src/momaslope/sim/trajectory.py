@@ -31,10 +31,13 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from typing import TYPE_CHECKING
+
 from ..reference import Reference
 from .profiles import SmoothProfile
-from ..model.compiled import CompiledModel
-from ..model.slope_model import SlopeModel
+
+if TYPE_CHECKING:  # the schema part of this module (TrajectoryTable) loads without the model's libraries
+    from ..model.slope_model import SlopeModel
 
 __all__ = ["SmoothProfile", "TrajectoryTable", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory", "TrajectorySamples",
            "paper_trajectory_parameters"]
@@ -353,6 +356,7 @@ class TaskTrajectory:
         2, 5; equal to the Pinocchio path of :class:`SlopeModel` to ~1e-13, tested in tests/model, and ~100×
         faster per sample: sampling the reference was most of building a run)."""
         if self._kinematics is None:
+            from ..model.compiled import CompiledModel
             self._kinematics = CompiledModel.from_model(self.model)
         pose, jacobian = self._kinematics.pose_and_jacobian(zeta)
         velocity = jacobian @ qdot
