@@ -6,7 +6,7 @@ import pytest
 
 from momaslope import ModelError, SlopeModel
 from momaslope.model.kinematics import (euler_zyz, euler_zyz_rate_matrix, forward_kinematics,
-                                        pose_from_transform, rot_y, rot_z, wrap_angle)
+                                        pose_from_transform, rot_y, rot_z, wrap_angle, wrap_angles)
 
 from ..helpers import random_configuration
 
@@ -82,7 +82,7 @@ def test_jacobian_matches_finite_differences(model, rng):
         jac = model.jacobian(zeta)
         jac_fd = np.column_stack([
             np.r_[(model.pose(zeta + h * s_bar[:, i])[:3] - model.pose(zeta - h * s_bar[:, i])[:3]),
-                  wrap_angle(model.pose(zeta + h * s_bar[:, i])[3:] - model.pose(zeta - h * s_bar[:, i])[3:])]
+                  wrap_angles(model.pose(zeta + h * s_bar[:, i])[3:] - model.pose(zeta - h * s_bar[:, i])[3:])]
             / (2 * h) for i in range(model.n_q)])
         np.testing.assert_allclose(jac, jac_fd, atol=1e-7 * max(1.0, np.abs(jac).max()))
 
@@ -111,3 +111,20 @@ def test_dimensions(model_any_arm):
     zeta[5:] = 0.4
     assert model_any_arm.jacobian(zeta).shape == (6, n + 2)
     assert model_any_arm.null_space(zeta).shape == (n + 5, n + 2)
+
+
+def test_the_compiled_wrap_equals_its_numpy_twin_bit_for_bit(rng):
+    """The scalar kernel (compiled code, scalar Python callers) and the NumPy twin (arrays) wrap identically,
+    including multiples of π, huge and tiny angles and the ends of (−π, π]."""
+    values = np.concatenate([rng.uniform(-50, 50, 2000), rng.normal(0, 1e6, 200), np.arange(-12, 13) * np.pi,
+                             [0.0, -0.0, 1e-300, -1e-300, np.pi, -np.pi, np.nextafter(np.pi, 4), 1e17]])
+    compiled = np.array([wrap_angle(float(value)) for value in values])
+    np.testing.assert_array_equal(compiled, wrap_angles(values))
+    assert np.all((compiled > -np.pi - 1e-12) & (compiled <= np.pi + 1e-12))
+    assert wrap_angle(-np.pi) == np.pi  # the interval is (−π, π]
+
+
+def test_the_compiled_sample_index_equals_its_numpy_twin():
+    from momaslope.sim.disturbances import sample_index, sample_indices
+    times = np.concatenate([np.linspace(0, 3, 3001), np.arange(300) * 0.01, np.arange(300) * 0.01 - 1e-12])
+    np.testing.assert_array_equal([sample_index(float(t), 0.01) for t in times], sample_indices(times, 0.01))

@@ -14,7 +14,7 @@ import numpy as np
 
 from .._extras import MissingExtra, require
 from ..model import SlopeModel
-from ..model.kinematics import forward_kinematics, wrap_angle
+from ..model.kinematics import forward_kinematics, wrap_angles
 
 __all__ = ["CheckResult", "check_model"]
 
@@ -88,8 +88,8 @@ def check_model(model: SlopeModel, *, seed: int = 0, samples: int = 5,
         jac = model.jacobian(zeta)
         jac_fd = np.column_stack([
             np.concatenate([model.pose(zeta + h * s_bar[:, i])[:3] - model.pose(zeta - h * s_bar[:, i])[:3],
-                            wrap_angle(model.pose(zeta + h * s_bar[:, i])[3:]
-                                       - model.pose(zeta - h * s_bar[:, i])[3:])]) / (2 * h)
+                            wrap_angles(model.pose(zeta + h * s_bar[:, i])[3:]
+                                        - model.pose(zeta - h * s_bar[:, i])[3:])]) / (2 * h)
             for i in range(model.n_q)])
         worst["jac"] = max(worst["jac"], _relative(np.abs(jac - jac_fd).max(), np.abs(jac).max()))
         jac_dot_fd = (model.jacobian(zeta + h * zeta_dot) - model.jacobian(zeta - h * zeta_dot)) / (2 * h)

@@ -7,12 +7,12 @@ same pose with Pinocchio; the two are checked against each other in tests and by
 from __future__ import annotations
 
 import numpy as np
-from numba import vectorize
+from .._jit import kernel
 
 from ..robot.description import RobotDescription
 
 __all__ = ["rot_y", "rot_z", "dh_transform", "base_to_mount", "forward_kinematics", "euler_zyz",
-           "euler_zyz_rate_matrix", "euler_zyz_rate_matrix_dot", "pose_from_transform", "wrap_angle"]
+           "euler_zyz_rate_matrix", "euler_zyz_rate_matrix_dot", "pose_from_transform", "wrap_angle", "wrap_angles"]
 
 
 def rot_y(angle: float) -> np.ndarray:
@@ -112,8 +112,14 @@ def euler_zyz_rate_matrix_dot(euler: np.ndarray, euler_rate: np.ndarray) -> np.n
                      [0.0, 0.0, -st * dtheta]])
 
 
-@vectorize(["float64(float64)"], cache=True)
+@kernel
 def wrap_angle(angle):
-    """Wrap angles (rad) to (−π, π]: π − mod(π − a, 2π). A NumPy ufunc (scalars, arrays) that compiled
-    code calls too, so the Python and the compiled paths wrap identically."""
+    """Wrap an angle (rad) to (−π, π]: π − mod(π − a, 2π). A compiled scalar function (compiled on first use):
+    the compiled paths and the Python ones that wrap one angle call the same code; :func:`wrap_angles` is its
+    NumPy twin for arrays (equal bit for bit, tested)."""
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+def wrap_angles(angles) -> np.ndarray:
+    """:func:`wrap_angle` of every element of ``angles`` (rad), in NumPy."""
+    return np.pi - np.mod(np.pi - np.asarray(angles, dtype=float), 2.0 * np.pi)

@@ -14,11 +14,10 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import vectorize
 
 from .._jit import kernel
 
-__all__ = ["BandLimitedWhiteNoise", "StepForce", "Disturbances", "paper_step_force", "sample_index",
+__all__ = ["BandLimitedWhiteNoise", "StepForce", "Disturbances", "paper_step_force", "sample_index", "sample_indices",
            "disturbance_at"]
 
 _SAMPLE_INDEX_TOLERANCE = 1e-9
@@ -26,10 +25,16 @@ _SAMPLE_INDEX_TOLERANCE = 1e-9
 step count (e.g. 3 × 0.01 = 0.030000000000000002 or 0.0299999...) belongs to sample k."""
 
 
-@vectorize(["int64(float64, float64)"], cache=True)
+@kernel
 def sample_index(t, sample_time):
-    """k of the zero-order-hold sample that holds at ``t`` (s): ⌊t/T_s + 1e-9⌋ (a ufunc, also for compiled code)."""
+    """k of the zero-order-hold sample that holds at ``t`` (s): ⌊t/T_s + 1e-9⌋ (compiled code; for arrays of
+    times :func:`sample_indices`, its NumPy twin, equal, tested)."""
     return np.int64(math.floor(t / sample_time + _SAMPLE_INDEX_TOLERANCE))
+
+
+def sample_indices(t, sample_time: float) -> np.ndarray:
+    """:func:`sample_index` of every time in ``t`` (s), in NumPy."""
+    return np.floor(np.asarray(t, dtype=float) / sample_time + _SAMPLE_INDEX_TOLERANCE).astype(np.int64)
 
 
 @kernel
@@ -125,7 +130,7 @@ class BandLimitedWhiteNoise:
         end = self._samples.shape[0] * self.sample_time_s
         if t.size and not (np.all(np.isfinite(t)) and t.min() >= 0.0 and t.max() < end):
             raise ValueError(f"noise time must be in [0, {end:g}) s, got {t.min()!r}..{t.max()!r}")
-        return np.minimum(sample_index(t, self.sample_time_s), self._samples.shape[0] - 1)
+        return np.minimum(sample_indices(t, self.sample_time_s), self._samples.shape[0] - 1)
 
     def value(self, t: float) -> np.ndarray:
         """The held sample at time ``t`` (s), (n_channels,)."""
