@@ -83,3 +83,14 @@ def test_experience_system_places_rules_and_fits_the_weights_by_least_squares():
     np.testing.assert_allclose(nfs.weights, weights.T, rtol=1e-5, atol=1e-6)
     fitted = np.array([nfs(chi) for chi in chi_fit])
     assert np.abs(fitted - g_fit).max() < 0.05 * np.abs(g_fit).max()     # a smooth fit along the curve
+
+
+def test_reference_g_by_the_compiled_task_force_equals_eq_9(model, samples):
+    """The square-J path (compiled task force) against M̄ẍ_d + V̄ẋ_d + Ḡ of SlopeModel.task_space (eq. 9)."""
+    rows = np.arange(6)
+    compiled = design.reference_g(model, samples.zeta, samples.qdot, samples.velocity, samples.acceleration, rows)
+    by_eq_9 = np.array([m @ a + v @ x_dot + g for m, v, g, a, x_dot in (
+        (*model.task_space(z, qd), a, x_dot) for z, qd, a, x_dot in
+        zip(samples.zeta, samples.qdot, samples.acceleration, samples.velocity))])
+    np.testing.assert_allclose(compiled, by_eq_9, rtol=1e-10, atol=1e-9)
+    assert np.abs(by_eq_9).max() > 10  # gravity on the slope: tens of newtons

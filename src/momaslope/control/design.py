@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ModelError
+from ..model.compiled import CompiledModel, pose_and_jacobian, task_space_force
 from .law import CHI_BLOCK_CODES, TASK_X_GAMMA_DDOT, TASK_X_GAMMA_DOT, assemble_chi
 from .nfs import NeuralFuzzySystem
 
@@ -49,12 +51,37 @@ def reference_chi(model, zeta, qdot, pose, velocity, acceleration, inputs, rows)
 
 
 def reference_g(model, zeta, qdot, velocity, acceleration, rows) -> np.ndarray:
-    """g = M̄ẍ_d + V̄ẋ_d + Ḡ (eq. 12 with e = 0) of ``model`` along a reference motion, (N, m)."""
-    values = []
-    for z, qd, v, a in zip(zeta, qdot, velocity, acceleration):
+    """g = M̄ẍ_d + V̄ẋ_d + Ḡ (eq. 12 with e = 0) of ``model`` along a reference motion, (N, m).
+
+    For a square J_c (m = n + 2) by the compiled task force of computed torque
+    (:func:`~momaslope.model.compiled.task_space_force`, equal to :meth:`~momaslope.model.SlopeModel.task_space`
+    to ~1e-14, tested), which needs no matrices; else (a redundant arm) by eq. (9) generalised in Python.
+    """
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    compiled = _compiled(model) if rows.size == model.n_q else None
+    values = np.empty((len(zeta), rows.size))
+    if compiled is not None:
+        work = compiled.workspace()
+        pose, jacobian = np.empty(6), np.empty((6, model.n_q))
+        for k, (z, qd, v, a) in enumerate(zip(zeta, qdot, velocity, acceleration)):
+            z, qd = np.ascontiguousarray(z, dtype=float), np.ascontiguousarray(qd, dtype=float)
+            pose_and_jacobian(compiled.params, work, z, pose, jacobian)
+            if not task_space_force(compiled.params, work, z, qd, jacobian, rows, np.ascontiguousarray(v[rows]),
+                                    np.ascontiguousarray(a[rows]), values[k]):
+                raise ModelError("the controlled Jacobian is singular on the reference")
+        return values
+    for k, (z, qd, v, a) in enumerate(zip(zeta, qdot, velocity, acceleration)):
         task_mass, task_coriolis, task_gravity = model.task_space(z, qd, task_indices=rows)
-        values.append(task_mass @ a[rows] + task_coriolis @ v[rows] + task_gravity)
-    return np.array(values)
+        values[k] = task_mass @ a[rows] + task_coriolis @ v[rows] + task_gravity
+    return values
+
+
+def _compiled(model):
+    """The compiled twin of ``model``, or None if its chain has no compiled kernels."""
+    try:
+        return CompiledModel.from_model(model)
+    except ModelError:
+        return None
 
 
 def chi_range(chi: np.ndarray, *, margin: float = 0.0, min_span: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
