@@ -17,7 +17,8 @@ from ..reference import Reference
 from ._checks import nonnegative
 from .protocol import CompiledSignals, ControlOutput
 from .law import (CHI_BLOCKS, COMPENSATION_NFS, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, TASK_GAMMA, CompiledLaw,
-                  chi_size, make_law_workspace)
+                  chi_size, make_law_workspace, SOURCE_CHI,
+                   SOURCE_RECORDED)
 from .inputs import DEFAULT_INPUTS
 from .nfs import NeuralFuzzySystem
 from .task_space import TaskSpaceController
@@ -190,6 +191,11 @@ class ANFC(TaskSpaceController):
         measured = self.measure(zeta, qdot, reference)
         work = self._step(measured, None, integral=self._integral.copy(), compensation=self._compensation.copy())
         return work.chi[:self.n_inputs].copy()
+
+    def signal_sources(self) -> tuple[tuple[str, int], ...]:
+        """The law's signals, then χ and the NFS's smoothness (1/Σφ², |Δĝ|, recorded by a compiled loop)."""
+        return (*super().signal_sources(), ("chi", SOURCE_CHI), (RULES_SIGNAL, SOURCE_RECORDED),
+                (UPDATE_STEP_SIGNAL, SOURCE_RECORDED))
 
     def _extra_signals(self, measured, work) -> dict:
         phi = self.nfs.kernel_arrays()[4]  # φ of the last NFS evaluation

@@ -31,7 +31,9 @@ __all__ = ["LawGains", "CompiledLaw", "LawWorkspace", "make_law_workspace", "con
            "NFS_HOLD_WITHOUT_CHI", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
            "BLOCK_X", "BLOCK_X_DOT", "BLOCK_X_D", "BLOCK_X_D_DOT", "BLOCK_X_D_DDOT", "BLOCK_X_GAMMA_DOT",
            "BLOCK_X_GAMMA_DDOT", "PART_COMPENSATION", "PART_SWITCHING", "PART_PROPORTIONAL", "PART_INTEGRAL",
-           "PART_FORCE", "N_PARTS", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
+           "PART_FORCE", "N_PARTS", "SOURCE_POSE", "SOURCE_X_DOT", "SOURCE_ERROR", "SOURCE_ERROR_RATE", "SOURCE_GAMMA",
+           "SOURCE_INTEGRAL", "SOURCE_TAU", "SOURCE_COMPENSATION", "SOURCE_PART_COMPENSATION", "SOURCE_PART_SWITCHING",
+           "SOURCE_PART_PROPORTIONAL", "SOURCE_PART_INTEGRAL", "SOURCE_PART_FORCE", "SOURCE_CHI", "SOURCE_RECORDED", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
            "TASK_X_GAMMA_DDOT", "pose_error_into", "error_system", "chi_size", "assemble_chi", "task_space_torque"]
 
 
@@ -109,6 +111,15 @@ TASK_GAMMA, TASK_X_GAMMA_DOT, TASK_X_GAMMA_DDOT = 0, 1, 2
 # Rows of the ``parts`` (N_PARTS, n+2) array of :func:`task_space_torque`: the torque of each term of (17).
 PART_COMPENSATION, PART_SWITCHING, PART_PROPORTIONAL, PART_INTEGRAL, PART_FORCE = range(5)
 N_PARTS = 5
+
+#: Where each logged signal of a task-space controller comes from (:meth:`~momaslope.control.task_space.
+#: TaskSpaceController.signal_sources`): the measured x, ẋ, e, ė (6,); γ (m,); ∫γ before the step; τ; the
+#: compensation c; the parts of τ (rows ``PART_*`` of ``LawWorkspace.parts``); χ; and a signal the loop records
+#: itself (the NFS's smoothness). The Python controllers and the compiled loop's rebuilding of the log
+#: (:mod:`momaslope.sim.compiled_loop`) both read this one list.
+(SOURCE_POSE, SOURCE_X_DOT, SOURCE_ERROR, SOURCE_ERROR_RATE, SOURCE_GAMMA, SOURCE_INTEGRAL, SOURCE_TAU,
+ SOURCE_COMPENSATION, SOURCE_PART_COMPENSATION, SOURCE_PART_SWITCHING, SOURCE_PART_PROPORTIONAL,
+ SOURCE_PART_INTEGRAL, SOURCE_PART_FORCE, SOURCE_CHI, SOURCE_RECORDED) = range(15)
 
 
 @kernel

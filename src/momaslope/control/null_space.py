@@ -275,6 +275,9 @@ class NullSpaceController:
     def compiled_signals(self):
         return self.inner.compiled_signals()
 
+    def signal_sources(self):
+        return self.inner.signal_sources()
+
     def compensation_model(self):
         return self.inner.compensation_model()
 

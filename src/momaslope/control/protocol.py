@@ -118,6 +118,10 @@ class CompiledController(Controller, Protocol):
     def compiled_signals(self) -> CompiledSignals:
         """The signals a compiled loop records (:class:`CompiledSignals`)."""
 
+    def signal_sources(self) -> tuple[tuple[str, int], ...]:
+        """Every logged signal, in order, and where it comes from (``SOURCE_*`` of :mod:`momaslope.control.law`):
+        the compiled loop rebuilds the log's signal columns from this list."""
+
     def compensation_model(self):
         """The controller model of a ``COMPENSATION_MODEL`` law (computed torque), a
         :class:`~momaslope.model.compiled.CompiledModel`, or None."""

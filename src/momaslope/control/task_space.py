@@ -18,7 +18,10 @@ from .protocol import CompiledSignals, ControlOutput
 from .error_system import TaskErrors, stack_reference
 from .law import (CHI_BLOCK_CODES, COMPENSATION_NONE, N_PARTS, NFS_HOLD, PART_COMPENSATION, PART_FORCE,
                   PART_INTEGRAL, PART_PROPORTIONAL, PART_SWITCHING, CompiledLaw, LawGains, LawWorkspace,
-                  control_step, make_law_workspace)
+                  control_step, make_law_workspace,
+                  SOURCE_CHI, SOURCE_COMPENSATION, SOURCE_ERROR, SOURCE_ERROR_RATE, SOURCE_GAMMA, SOURCE_INTEGRAL,
+                  SOURCE_PART_COMPENSATION, SOURCE_PART_FORCE, SOURCE_PART_INTEGRAL, SOURCE_PART_PROPORTIONAL,
+                  SOURCE_PART_SWITCHING, SOURCE_POSE, SOURCE_RECORDED, SOURCE_TAU, SOURCE_X_DOT)
 
 __all__ = ["TaskSpaceController", "Measurement"]
 
@@ -168,28 +171,44 @@ class TaskSpaceController:
             raise ValueError("chi and gamma must be finite")
         return work
 
+    def signal_sources(self) -> tuple[tuple[str, int], ...]:
+        """The logged signals, in order, and where each comes from (``SOURCE_*`` of :mod:`~momaslope.control.law`):
+        x, ẋ, e, ė, γ, ∫γ (if the law integrates γ), τ, the compensation and its torque (if any), the switching
+        term, the proportional, integral and force terms of eq. (17). The one definition of the signals both
+        :meth:`evaluate` and the compiled loop's rebuilding of the log use."""
+        sources = [("x", SOURCE_POSE), ("x_dot", SOURCE_X_DOT), ("e", SOURCE_ERROR), ("e_dot", SOURCE_ERROR_RATE),
+                   ("gamma", SOURCE_GAMMA)]
+        if self._use_integral:
+            sources.append(("int_gamma", SOURCE_INTEGRAL))
+        sources.append(("tau", SOURCE_TAU))
+        if self.compensation_name is not None:
+            sources += [(self.compensation_name, SOURCE_COMPENSATION),
+                        ("tau_" + self.compensation_name, SOURCE_PART_COMPENSATION)]
+        sources += [(self.switching_name, SOURCE_PART_SWITCHING), ("tau_p", SOURCE_PART_PROPORTIONAL)]
+        if self._use_integral:
+            sources.append(("tau_i", SOURCE_PART_INTEGRAL))
+        sources.append(("tau_force", SOURCE_PART_FORCE))
+        return tuple(sources)
+
     def _output(self, measured: Measurement, work: LawWorkspace, integral, compensation, state_rate,
                 extra=None) -> ControlOutput:
-        """τ and the named signals of eq. (17) from the kernel's outputs (copies)."""
+        """τ and the named signals of eq. (17) (:meth:`signal_sources`) from the kernel's outputs (copies); the
+        ``SOURCE_RECORDED`` ones and χ from ``extra``."""
         parts = work.parts
         assert parts.shape[0] == N_PARTS
         errors = TaskErrors.from_arrays(work.errors.copy(), work.task.copy())
         tau = work.tau.copy()
-        signals = {"x": measured.pose.copy(), "x_dot": work.x_dot.copy(), "e": errors.e, "e_dot": errors.e_dot,
-                   "gamma": errors.gamma}
-        if self._use_integral:
-            signals["int_gamma"] = np.array(integral, dtype=float)
-        signals["tau"] = tau
-        if self.compensation_name is not None:
-            signals[self.compensation_name] = np.array(compensation, dtype=float)
-            signals["tau_" + self.compensation_name] = parts[PART_COMPENSATION].copy()
-        signals[self.switching_name] = parts[PART_SWITCHING].copy()
-        signals["tau_p"] = parts[PART_PROPORTIONAL].copy()
-        if self._use_integral:
-            signals["tau_i"] = parts[PART_INTEGRAL].copy()
-        signals["tau_force"] = parts[PART_FORCE].copy()
-        if extra:
-            signals.update(extra)
+        values = {SOURCE_POSE: measured.pose, SOURCE_X_DOT: work.x_dot, SOURCE_ERROR: errors.e,
+                  SOURCE_ERROR_RATE: errors.e_dot, SOURCE_GAMMA: errors.gamma, SOURCE_TAU: tau,
+                  SOURCE_INTEGRAL: integral, SOURCE_COMPENSATION: compensation,
+                  SOURCE_PART_COMPENSATION: parts[PART_COMPENSATION], SOURCE_PART_SWITCHING: parts[PART_SWITCHING],
+                  SOURCE_PART_PROPORTIONAL: parts[PART_PROPORTIONAL], SOURCE_PART_INTEGRAL: parts[PART_INTEGRAL],
+                  SOURCE_PART_FORCE: parts[PART_FORCE]}
+        extra = extra or {}
+        signals = {}
+        for key, source in self.signal_sources():
+            value = extra[key] if source in (SOURCE_RECORDED, SOURCE_CHI) else values[source]
+            signals[key] = tau if source == SOURCE_TAU else np.array(value, dtype=float)
         return ControlOutput(tau=tau, state_rate=state_rate, signals=signals)
 
     # the compiled loop's view of the state -------------------------------------------------------

@@ -13,8 +13,9 @@ At the log times it writes into the run's log (at the offsets of its :class:`~mo
 only the time, the plant state, τ, the disturbances, x_d and ẋ_d, and the signals the controller declares as
 recorded (:meth:`~momaslope.control.protocol.CompiledController.compiled_signals`: ∫γ before the step, the
 compensation, the NFS's smoothness); :meth:`CompiledLoopStepper.complete` rebuilds every other column from those
-with the controller's ``signals_at`` and :func:`~momaslope.sim.loop.record_sample`, so both loops write the
-same columns. Tests hold it to the Python loop.
+in compiled code (:func:`_derive`: the kinematics, the errors, cond(J), and the law kernel at the recorded state
+for every signal the controller declares in ``signal_sources``), so both loops write the same columns. Tests
+hold it to the Python loop.
 """
 
 from __future__ import annotations
@@ -26,15 +27,18 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import allocating, kernel
-from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD_WITHOUT_CHI, control_step,
-                           make_law_workspace, model_compensation)
+from ..control.law import (COMPENSATION_MODEL, ERRORS_E, ERRORS_E_DOT, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD,
+                           NFS_HOLD_WITHOUT_CHI, PART_COMPENSATION, SOURCE_CHI, SOURCE_COMPENSATION, SOURCE_ERROR,
+                           SOURCE_ERROR_RATE, SOURCE_GAMMA, SOURCE_INTEGRAL, SOURCE_PART_COMPENSATION, SOURCE_POSE,
+                           SOURCE_RECORDED, SOURCE_TAU, SOURCE_X_DOT, TASK_GAMMA, control_step, make_law_workspace,
+                           model_compensation)
 from ..errors import SimulationDiverged
 from ..model.compiled import (C_TRACK, C_WHEEL_RADIUS, METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, CompiledModel,
-                              kinematics_at, plant_step)
+                              kinematics_at, plant_step, pose_and_jacobian)
 from ..model.constraints import zeta_dot_into
 from .disturbances import Disturbances, disturbance_at
 from .log_layout import LogLayout, RunLog
-from .loop import LoopPlan, check_sample, quick_check, record_sample, run_loop
+from .loop import LoopPlan, check_sample, quick_check, run_loop
 from .plants import ModelPlant
 from .reference import SampledReference, evaluate_segments
 from .result import IntegrationMethod, Result, SimulationSettings
@@ -237,6 +241,96 @@ def _steps(params, work, state, plan, begin, end, logged, segments, segment_step
     return logged, STOP_COMPLETED, end
 
 
+# Entries of the ``base`` array of :func:`_derive`: where the derived blocks start in a row.
+(BASE_TIME, BASE_ZETA, BASE_QDOT, BASE_POSE, BASE_VELOCITY, BASE_ERROR, BASE_ERROR_RATE, BASE_TAU,
+ BASE_CONDITION) = range(9)
+
+
+def derive_offsets(layout: LogLayout, sources, signals) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The arrays :func:`_derive` writes through: ``base`` (the blocks' starts), ``table`` (one row per logged
+    signal: its ``SOURCE_*``, start, size, from the controller's :meth:`signal_sources`), and the starts of the
+    recorded ∫γ and compensation (−1 if not recorded)."""
+    base = np.array([layout.slice(block).start for block in (
+        "time", "zeta", "qdot", "pose", "velocity", "error", "error_rate", "tau", "condition")], dtype=np.int64)
+    table = np.array([(source, layout.signal_slice(key).start, layout.signal_slice(key).stop
+                       - layout.signal_slice(key).start) for key, source in sources], dtype=np.int64).reshape(-1, 3)
+
+    def start(key):
+        where = None if key is None else layout.signal_slice(key)
+        return -1 if where is None else where.start
+    return base, table, start(signals.integral), start(signals.compensation)
+
+
+@kernel
+def _copy_source(row, offset, size, source, pose, integral, g, law_work, tau_start):
+    """Write the signal of ``source`` (``SOURCE_*``) into ``row[offset:offset + size]``."""
+    for i in range(size):
+        if source == SOURCE_POSE:
+            value = pose[i]
+        elif source == SOURCE_X_DOT:
+            value = law_work.x_dot[i]
+        elif source == SOURCE_ERROR:
+            value = law_work.errors[ERRORS_E, i]
+        elif source == SOURCE_ERROR_RATE:
+            value = law_work.errors[ERRORS_E_DOT, i]
+        elif source == SOURCE_GAMMA:
+            value = law_work.task[TASK_GAMMA, i]
+        elif source == SOURCE_INTEGRAL:
+            value = integral[i]
+        elif source == SOURCE_TAU:
+            value = row[tau_start + i]  # the torque the loop applied
+        elif source == SOURCE_COMPENSATION:
+            value = g[i]
+        elif source == SOURCE_CHI:
+            value = law_work.chi[i]
+        elif source == SOURCE_RECORDED:
+            value = row[offset + i]  # written by the loop
+        else:
+            value = law_work.parts[source - SOURCE_PART_COMPENSATION + PART_COMPENSATION, i]
+        row[offset + i] = value
+
+
+@allocating
+def _derive(params, work, law, law_work, segments, segment_step, disturbances, measures_force, log, begin, end,
+            base, table, integral_start, compensation_start):
+    """Rows ``begin`` ≤ i < ``end`` of a compiled run's log, completed in place: from the recorded t, ζ, q̇, ∫γ
+    and compensation, the kinematics x, J, ẋ = Jq̇ (eqs. 1, 2, 5), the errors of eq. (11), cond(J) and, by the
+    law kernel at the recorded state (NFS held at the recorded ĝ), every signal ``table`` lists (what
+    ``signals_at`` gives in Python). ``law_work`` must hold the parts of τ."""
+    n_q = law_work.tau.shape[0]
+    n_zeta = n_q + 3
+    m = law.gains.rows.shape[0]
+    zeta, qdot, zeta_dot = np.empty(n_zeta), np.empty(n_q), np.empty(n_zeta)
+    pose, jacobian, reference = np.empty(6), np.empty((6, n_q)), np.empty((3, 6))
+    tau_dist, measured, integral, g = np.empty(n_q), np.empty(6), np.zeros(m), np.zeros(m)
+    wheel_radius, track = params.constants[C_WHEEL_RADIUS], params.constants[C_TRACK]
+    for index in range(begin, end):
+        row = log[index]
+        t = row[base[BASE_TIME]]
+        for i in range(n_zeta):
+            zeta[i] = row[base[BASE_ZETA] + i]
+        for i in range(n_q):
+            qdot[i] = row[base[BASE_QDOT] + i]
+        for i in range(m):
+            integral[i] = row[integral_start + i] if integral_start >= 0 else 0.0
+            g[i] = row[compensation_start + i] if compensation_start >= 0 else 0.0
+        evaluate_segments(segments, segment_step, t, reference)
+        pose_and_jacobian(params, work, zeta, pose, jacobian)
+        zeta_dot_into(zeta, qdot, wheel_radius, track, zeta_dot)
+        disturbance_at(t, disturbances.noise, disturbances.noise_step, disturbances.force, disturbances.force_window,
+                       tau_dist, measured)
+        control_step(law, law_work, zeta, zeta_dot, qdot, pose, jacobian, reference, measured, measures_force,
+                     integral, g, NFS_HOLD, 0.0, 0.0)
+        for i in range(6):
+            row[base[BASE_POSE] + i] = pose[i]
+            row[base[BASE_VELOCITY] + i] = law_work.x_dot[i]
+            row[base[BASE_ERROR] + i] = law_work.errors[ERRORS_E, i]
+            row[base[BASE_ERROR_RATE] + i] = law_work.errors[ERRORS_E_DOT, i]
+        row[base[BASE_CONDITION]] = np.linalg.cond(jacobian)
+        for s in range(table.shape[0]):
+            _copy_source(row, table[s, 1], table[s, 2], table[s, 0], pose, integral, g, law_work, base[BASE_TAU])
+
+
 class CompiledLoopStepper:
     """The steps of the compiled loop on the model plant ``plant`` (a
     :class:`~momaslope.sim.plants.ModelPlant`) for a controller with a compiled law."""
@@ -269,6 +363,8 @@ class CompiledLoopStepper:
         self._done = 0
         self._completed = 0
         self._offsets = None
+        self._derive_arrays = None
+        self._derive_work = make_law_workspace(model.n_q, m, self.law.nfs_centers.shape[2], with_parts=True)
 
     def _measured_force(self, t):
         return self.disturbances.force(t) if self.measures_force else None
@@ -286,11 +382,19 @@ class CompiledLoopStepper:
         signals = tuple((key, int(np.size(value))) for key, value in output.signals.items())
         layout = LogLayout(self.plant.model.n_joints, signals=signals, **self.plant.log_blocks)
         self._offsets = recorded_offsets(layout, self.signals)
-        # warm-up: one final-sample evaluation on copies (compiles the loop or loads it from the cache)
+        self._derive_arrays = derive_offsets(layout, self.controller.signal_sources(), self.signals)
+        # warm-up: one final-sample evaluation and its log row on copies (compiles the kernels or loads them)
+        rows = np.zeros((2, layout.width))
         _loop(self.params, CompiledModel.from_model(self.plant.model).workspace(), self.state.copy(),
               self.kernel_plan._replace(steps=0), 0, 1, 0, *self.arguments, self.integral.copy(), self.g.copy(),
-              self.held.copy(), self.g_step.copy(), self.limits, np.zeros((2, layout.width)), self._offsets)
+              self.held.copy(), self.g_step.copy(), self.limits, rows, self._offsets)
+        self._derive_rows(rows, 0, 1)
         return signals, _time.perf_counter() - start
+
+    def _derive_rows(self, data, begin, end):
+        segments, segment_step, disturbances = self.arguments[:3]
+        _derive(self.params, self.work, self.law, self._derive_work, segments, segment_step, disturbances,
+                self.measures_force, data, begin, end, *self._derive_arrays)
 
     def advance(self, begin: int, end: int, log: RunLog) -> None:
         logged, code, stop_step = _loop(self.params, self.work, self.state, self.kernel_plan, begin, end, log.count,
@@ -316,32 +420,13 @@ class CompiledLoopStepper:
         raise SimulationDiverged(t, "numerical failure")
 
     def complete(self, log: RunLog) -> None:
-        layout, model, signals = log.layout, self.plant.model, self.signals
-        for index in range(self._completed, log.count):
-            row = log.data[index]
-            t = float(row[layout.slice("time")][0])
-            zeta, qdot = row[layout.slice("zeta")].copy(), row[layout.slice("qdot")].copy()
-            tau = row[layout.slice("tau")].copy()
-            recorded = {key: row[layout.signal_slice(key)].copy()
-                        for key in (signals.integral, signals.compensation, signals.effective_rules,
-                                    signals.update_step) if key is not None and layout.signal_slice(key) is not None}
-            output = self._signals_at(zeta, qdot, self.reference(t), t, recorded.get(signals.integral),
-                                      recorded.get(signals.compensation))
-            output.signals.update({key: recorded[key] for key in (signals.effective_rules, signals.update_step)
-                                   if key in recorded})
-            output.signals[signals.torque] = tau  # the torque the loop applied
-            record_sample(row, layout, model, t, zeta, qdot, self.reference(t), _Output(tau, output.signals),
-                          row[layout.slice("tau_dist")].copy(), row[layout.slice("f_ext")].copy())
+        if log.count > self._completed:
+            self._derive_rows(log.data, self._completed, log.count)
         self._completed = log.count
 
     def finish(self, completed: bool) -> None:
         self.controller.resume_sampled(integral=self.integral, calls=self.first_call + self._done,
                                        held_g_hat=self.held if completed else self.g.copy())
-
-
-class _Output(NamedTuple):
-    tau: np.ndarray
-    signals: dict
 
 
 def simulate_compiled(plant, controller, reference: SampledReference, disturbances: Disturbances,
