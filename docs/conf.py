@@ -41,16 +41,6 @@ exclude_patterns = [
     "auto_examples/*.codeobj.json",
     "**/sg_execution_times.rst",
 ]
-# TEMPORARY until the core API settles: the API page (reference/api.md and the pages autosummary generates for
-# it) is out of the -W build, because src/ docstrings and signatures still have unresolved cross-references
-# (public functions that take or return types outside momaslope.__all__, references to internal functions);
-# they are listed in the docs report for the core's owners. `make docs SPHINXOPTS="-t api"` builds the site with
-# the API page to see what is left. Remove this block when that build is green.
-if not tags.has("api"):  # noqa: F821 (Sphinx provides `tags` to conf.py)
-    exclude_patterns += [
-        "reference/api.md",
-        "reference/generated/*",
-    ]
 templates_path = ["_templates"]
 
 
@@ -75,7 +65,6 @@ def _submodules() -> dict[str, list[str]]:
 # the module pages: every package's modules, and the names documented on the public API page left out
 autosummary_context = {"public": list(momaslope.__all__), "submodules": _submodules()}
 momaslope_repo_root = str(ROOT)
-momaslope_link_api = "reference/api.md" not in exclude_patterns
 
 # -- MyST --------------------------------------------------------------------------------------------------
 myst_enable_extensions = ["colon_fence", "deflist", "dollarmath", "amsmath", "attrs_inline"]

@@ -21,6 +21,7 @@ Markdown and from reST pages.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import math
@@ -108,10 +109,8 @@ def inline(text: str, *, env=None) -> list[nodes.Node]:
 
 
 def _links_to_public_api(env, target: str) -> bool:
-    """Whether ``target`` is documented on the API pages: a name of ``momaslope.__all__`` (by its public or its
-    defining module's path, or a member of one), and the API pages are in the build."""
-    if not env.config.momaslope_link_api:
-        return False
+    """Whether ``target`` is documented on the API page: a name of ``momaslope.__all__`` (by its public or its
+    defining module's path, or a member of one)."""
     aliases = _aliases(env)
     public = set(aliases.values())
     return any(target == name or target.startswith(name + ".") for name in [*aliases, *public])
@@ -592,6 +591,135 @@ class PackageLayers(SphinxDirective):
                       caption="Generated from tests/test_layers.py and the packages' docstrings")]
 
 
+# ------------------------------------------------------------------------------------------------ pydantic models
+#
+# The schemas (momaslope.sim.scenario, momaslope.robot.loader, momaslope.sim.trajectory) are pydantic models whose
+# field annotations carry their constraints (``Annotated[float, Field(ge=0, lt=60)]``, module-level aliases such as
+# ``PositiveLength``, ``Literal.__getitem__(controller_names())``). autodoc shows those as written: aliases and
+# calls that are no documented objects, and pydantic's generated ``__init__`` repeats every field with its
+# metadata (``Annotated[float, Ge(ge=0.001), ...]``). On the API pages a model is therefore documented as pydantic
+# sees it: the class signature is ``(**data)``, and each field shows the type pydantic validates (its annotation
+# without the constraint metadata), its default, and the allowed values from the model's JSON schema — the same
+# text as the file references (scenario-file, robot-file). The annotations in the code stay as they are.
+
+
+def _is_model(obj) -> bool:
+    from pydantic import BaseModel
+    return isinstance(obj, type) and issubclass(obj, BaseModel)
+
+
+def model_signature(app, what, name, obj, options, signature, return_annotation):
+    """``autodoc-process-signature``: a pydantic model's signature is pydantic's own ``(**data)``; its fields are
+    documented one by one below it."""
+    if what == "class" and _is_model(obj):
+        return "(**data)", None
+    return None
+
+
+def model_config_docstring(app, what, name, obj, options, lines):
+    """``autodoc-process-docstring``: a model's ``model_config`` is shown with its value only (the docstring it
+    inherits from pydantic is a link in mkdocs syntax, about pydantic)."""
+    owner, _, attribute = name.rpartition(".")
+    if what == "attribute" and attribute == "model_config":
+        try:
+            if _is_model(import_object(owner)):
+                lines[:] = []
+        except (ImportError, AttributeError):
+            pass
+
+
+def _model_field(module: str | None, fullname: str | None):
+    """(model, field name) when ``module.fullname`` is a field of a pydantic model, else (None, None)."""
+    owner, _, field = (fullname or "").rpartition(".")
+    if not (module and owner):
+        return None, None
+    try:
+        obj = importlib.import_module(module)
+        for part in owner.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError):
+        return None, None
+    if _is_model(obj) and field in obj.model_fields:
+        return obj, field
+    return None, None
+
+
+def _type_nodes(annotation, env, module: str) -> list[nodes.Node]:
+    """The type pydantic validates, as signature nodes: ``Annotated`` metadata dropped (also inside lists and
+    unions), classes of momaslope as cross-references."""
+    import types
+    import typing
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    punctuation = addnodes.desc_sig_punctuation
+    if origin is typing.Annotated:
+        return _type_nodes(args[0], env, module)
+    if origin is typing.Union or origin is types.UnionType:
+        result: list[nodes.Node] = []
+        for index, arg in enumerate(args):
+            if index:
+                result += [addnodes.desc_sig_space(), punctuation("", "|"), addnodes.desc_sig_space()]
+            result += _type_nodes(arg, env, module)
+        return result
+    if origin is not None:
+        inner = [addnodes.desc_sig_literal_string("", repr(arg)) for arg in args] if origin is typing.Literal \
+            else [_type_nodes(arg, env, module) for arg in args]
+        result = [nodes.Text("Literal" if origin is typing.Literal else getattr(origin, "__name__", str(origin))),
+                  punctuation("", "[")]
+        for index, arg in enumerate(inner):
+            if index:
+                result += [punctuation("", ","), addnodes.desc_sig_space()]
+            result += arg if isinstance(arg, list) else [arg]
+        return result + [punctuation("", "]")]
+    if annotation is type(None):
+        return [nodes.Text("None")]
+    if isinstance(annotation, type) and annotation.__module__.split(".")[0] == "momaslope":
+        xref = addnodes.pending_xref("", nodes.Text(annotation.__qualname__), refdomain="py", reftype="class",
+                                     reftarget=f"{annotation.__module__}.{annotation.__qualname__}")
+        xref["py:module"], xref["refdoc"] = module, env.docname
+        return [xref]
+    return [nodes.Text(getattr(annotation, "__name__", repr(annotation)))]
+
+
+@functools.cache
+def _json_schema(model) -> Schema:
+    return Schema(model.model_json_schema())
+
+
+def model_field(app, domain, objtype, contentnode):
+    """``object-description-transform``: a pydantic field's signature shows the type pydantic validates and its
+    default (instead of the annotation as written); its description starts with the allowed values."""
+    if domain != "py" or objtype != "attribute":
+        return
+    for signode in contentnode.parent.children:
+        if not isinstance(signode, addnodes.desc_signature):
+            continue
+        model, name = _model_field(signode.get("module"), signode.get("fullname"))
+        if model is None:
+            continue
+        field = model.model_fields[name]
+        for annotation in list(signode.findall(addnodes.desc_annotation)):
+            annotation.parent.remove(annotation)  # autodoc's ": <annotation as written>" (and any value)
+        signode += addnodes.desc_annotation("", "", addnodes.desc_sig_punctuation("", ":"), addnodes.desc_sig_space(),
+                                            *_type_nodes(field.annotation, app.env, signode.get("module")))
+        if not field.is_required() and field.default_factory is None and not _is_model(type(field.default)):
+            signode += addnodes.desc_annotation("", "", addnodes.desc_sig_space(), addnodes.desc_sig_punctuation("", "="),
+                                                addnodes.desc_sig_space(), nodes.Text(repr(field.default)))
+        schema = _json_schema(model)
+        node = schema.resolve(schema.schema).get("properties", {}).get(field.alias or name, {})
+        branches = [item for item in node.get("anyOf", [node]) if item.get("type") != "null"]
+        if all("enum" in item or "const" in item for item in branches):
+            continue  # the values are in the type (Literal[...])
+        allowed = schema.allowed_nodes(node)
+        if allowed and isinstance(allowed[0], nodes.Text) and allowed[0].astext().startswith("= "):
+            allowed[0] = nodes.Text("only " + allowed[0].astext()[2:])  # a single value (schema_version)
+        if allowed:
+            paragraph_node = nodes.paragraph()
+            paragraph_node += nodes.Text("Allowed: ")
+            paragraph_node.extend(allowed)
+            paragraph_node += nodes.Text(".")
+            contentnode.insert(0, paragraph_node)
+
+
 # ------------------------------------------------------------------------------------------------ references
 
 
@@ -645,22 +773,15 @@ def resolve_public_alias(app, env, node, contnode):
     return None
 
 
-def drop_excluded_api_entry(app, docname, source):
-    """``source-read``: while the API page is out of the build (conf.py's TEMPORARY exclusion), take its entry
-    out of the reference toctree, where it would be a reference to an excluded document."""
-    if docname == "reference/index" and not app.config.momaslope_link_api:
-        source[0] = "\n".join(line for line in source[0].splitlines() if line.strip() != "api") + "\n"
-
-
 def setup(app):
     app.add_config_value("momaslope_repo_root", "..", "env")
-    # Whether the API pages are in the build (docstring roles in generated tables link there, else code).
-    app.add_config_value("momaslope_link_api", True, "env")
-    app.connect("source-read", drop_excluded_api_entry)
     app.add_directive("schema-tables", SchemaTables)
     app.add_directive("metric-keys", MetricKeys)
     app.add_directive("output-files", OutputFiles)
     app.add_directive("json-table", JsonTable)
     app.add_directive("package-layers", PackageLayers)
     app.connect("missing-reference", resolve_public_alias)
+    app.connect("autodoc-process-signature", model_signature)
+    app.connect("object-description-transform", model_field)
+    app.connect("autodoc-process-docstring", model_config_docstring)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -17,12 +17,6 @@ import pytest
 from ..viz import chromium
 from .conftest import DOCS, ROOT, SCREENSHOTS, SITE, built_page
 
-#: The API page is out of the build while conf.py's TEMPORARY exclusion holds (see conf.py); a build with
-#: ``-t api`` has it.
-API_EXCLUDED = (re.search(r'^\s*"reference/api\.md",', (DOCS / "conf.py").read_text(encoding="utf-8"), flags=re.M)
-                is not None and not (SITE / "reference" / "api.html").is_file())
-
-
 def text_of(page: Path) -> str:
     """The page's visible text, roughly: tags dropped, entities decoded, whitespace collapsed."""
     raw = page.read_text(encoding="utf-8")
@@ -31,13 +25,11 @@ def text_of(page: Path) -> str:
 
 
 def source_pages() -> list[str]:
-    """Every MyST page of docs/ as the path of its HTML page (the API page only when it is in the build)."""
+    """Every MyST page of docs/ as the path of its HTML page."""
     pages = []
     for path in sorted(DOCS.rglob("*.md")):
         relative = path.relative_to(DOCS)
         if relative.parts[0] in ("_build", "auto_examples", "_templates") or relative.name == "README.md":
-            continue
-        if API_EXCLUDED and relative.as_posix() == "reference/api.md":
             continue
         pages.append(relative.with_suffix(".html").as_posix())
     return pages
@@ -198,6 +190,40 @@ def test_tables_from_files_name_their_files():
     assert names_file(text_of(built_page("guide/running.html")), "docs/_build/gallery-runs/paper-short/metrics.json")
 
 
+def test_every_module_has_its_page():
+    """The module reference (reference/modules.md) has a page for every public module of the packages it lists."""
+    import importlib
+    import pkgutil
+    listed = re.findall(r"^   (momaslope\.\w+)$", (DOCS / "reference" / "modules.md").read_text(encoding="utf-8"),
+                        flags=re.M)
+    assert len(listed) >= 10, listed
+    names = []
+    for name in listed:
+        names.append(name)
+        module = importlib.import_module(name)
+        if hasattr(module, "__path__"):
+            names += [info.name for info in pkgutil.walk_packages(module.__path__, f"{name}.")
+                      if not any(part.startswith("_") or part == "data" for part in info.name.split("."))]
+    built_page("index.html")
+    missing = [name for name in names if not (SITE / "reference" / "generated" / f"{name}.html").is_file()]
+    assert not missing, missing
+
+
+def test_schema_fields_show_the_types_pydantic_validates():
+    """The schemas' fields on the API pages: the type pydantic validates, the default and the allowed values, not
+    the annotation as written (aliases, ``Literal.__getitem__(...)``) nor pydantic's generated signature."""
+    pages = {name: text_of(built_page(f"reference/generated/{name}.html"))
+             for name in ("momaslope.Scenario", "momaslope.sim.scenario", "momaslope.robot.loader")}
+    for name, text in pages.items():
+        for written in ("Annotated [", "Literal.__getitem__", "controller_names", "FieldInfo", "Ge ( ge",
+                        "PositiveLength", "TorqueLimit", "Vector3"):
+            assert written not in text, f"{name}: {written}"
+    assert re.search(r"class momaslope\. Scenario \( \*\* data \)", pages["momaslope.Scenario"])
+    assert re.search(r"slope_deg : float = 30\.0 \W* Allowed: ≥ 0, < 60\.", pages["momaslope.Scenario"])
+    assert re.search(r"name : Literal \[ 'anfc' , 'pid' ,", pages["momaslope.sim.scenario"])
+    assert re.search(r"wheel_radius_m : float \W* Allowed: ≥ 0\.001, ≤ 10\.0\.", pages["momaslope.robot.loader"])
+
+
 def test_mujoco_page_has_no_slip_figures_and_says_why():
     text = text_of(built_page("guide/mujoco.html"))
     assert "Slip figures: re-measured in issue 24" in text
@@ -260,8 +286,6 @@ def test_gallery_page_with_its_animation_in_chromium():
     assert robot_pixels > 3000, f"the robot covers only {robot_pixels} pixels"
 
 
-@pytest.mark.xfail(API_EXCLUDED, strict=True, reason="the API page is out of the build (conf.py: TEMPORARY until the "
-                                                     "core API settles); remove this mark with the exclusion")
 def test_api_page_of_slope_model_in_chromium():
     page = built_page("reference/generated/momaslope.SlopeModel.html")
     dom, log, _ = _open(page, "api-slope-model", size=(1200, 1400))

@@ -8,7 +8,7 @@ Definitions (documented in the README as well):
   = max over t ≥ t_on; the recovery band is the pre-step level (max ‖e_p‖ over the 0.5 s before t_on)
   plus 10 % of the rise above it, but at least ``recovery_tolerance_mm``; ``recovery_time_s`` = the last time ‖e_p‖ is outside the band, minus t_on
   (``None`` with ``recovered = false`` if it is still outside at the end);
-* torques: RMS over all actuators and samples, the peak |τ|, and per actuator the fraction of time beyond
+* torques: RMS over all actuators and samples, the peak ``|τ|``, and per actuator the fraction of time beyond
   its limit (limits are reported, never clipped).
 """
 

@@ -20,8 +20,10 @@ from ..sim.log_layout import CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
 
 __all__ = ["FIGURES", "CONTACT_FIGURE", "plot_all", "plot_locus", "plot_contact"]
 
+#: The figures :func:`plot_all` writes into a run folder: the paper's Fig. 4(a)–(f), then the torques.
 FIGURES = ("fig4a_locus.png", "fig4b_disturbance.png", "fig4c_position_error.png", "fig4d_euler_error.png",
            "fig4e_velocity_error.png", "fig4f_euler_rate_error.png", "torques.png")
+#: The contact figure (:func:`plot_contact`): normal forces, friction demand and stability margins.
 CONTACT_FIGURE = "contact.png"
 _POSITION_LABELS = ("$x$", "$y$", "$z$")
 _EULER_LABELS = (r"$\phi$", r"$\theta$", r"$\psi$")

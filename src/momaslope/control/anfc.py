@@ -23,7 +23,7 @@ from .task_space import TaskSpaceController
 
 __all__ = ["ANFC", "DEFAULT_INPUTS", "INPUT_BLOCKS", "effective_rules", "RULES_SIGNAL", "UPDATE_STEP_SIGNAL"]
 
-#: The ANFC's smoothness signals: 1/Σφ² of the last NFS evaluation (m,) and |Δĝ| of the last update (m,).
+#: The ANFC's smoothness signals: 1/Σφ² of the last NFS evaluation (m,) and ``|Δĝ|`` of the last update (m,).
 RULES_SIGNAL, UPDATE_STEP_SIGNAL = "nfs_effective_rules", "g_hat_step"
 
 #: The paper's NFS input χ = [ζᵀ, ζ̇ᵀ, x_dᵀ, ẋ_dᵀ, ẍ_dᵀ]ᵀ (section 3; 36 inputs for n = 4).
@@ -72,9 +72,9 @@ class ANFC(TaskSpaceController):
         parameter class). Paper: 0.2, 0.1, 0.1.
     measured_force : apply the −JᵀF_ext term of eq. (17) with the ``f_ext`` passed to :meth:`evaluate`
         (default False: F_ext is an unmeasured disturbance, as in the paper's section 4).
-    inputs : names of the blocks of χ, in order, from :data:`INPUT_BLOCKS`; default :data:`DEFAULT_INPUTS`
-        = the paper's χ = [ζ, ζ̇, x_d, ẋ_d, ẍ_d] (36 inputs for n = 4). Task-space blocks hold the
-        controlled rows only.
+    inputs : names of the blocks of χ, in order, from :data:`~momaslope.control.anfc.INPUT_BLOCKS`;
+        default :data:`~momaslope.control.anfc.DEFAULT_INPUTS` = the paper's χ = [ζ, ζ̇, x_d, ẋ_d, ẍ_d]
+        (36 inputs for n = 4). Task-space blocks hold the controlled rows only.
     task_indices : the m = n+2 rows of x = [p_x, p_y, p_z, φ, θ, ψ] that are controlled (default all six,
         which requires n = 4); J is then the square m×(n+2) submatrix.
     update_every : sampled use only: the NFS is evaluated and adapted (one Euler step of eq. 19 over
@@ -93,7 +93,7 @@ class ANFC(TaskSpaceController):
     Signals (``ControlOutput.signals``): ``x``, ``x_dot``, ``e``, ``e_dot`` (6,) measured pose, its rate,
     pose error (Euler rows wrapped) and its rate; ``gamma``, ``int_gamma``, ``g_hat`` (m,) γ, ∫γ and ĝ;
     ``chi`` (N_i,) the NFS input; ``nfs_effective_rules`` (m,) 1/Σφ² of the last NFS evaluation
-    (:func:`effective_rules`); ``g_hat_step`` (m,) |Δĝ| between the last two NFS updates of :meth:`compute`
+    (:func:`~momaslope.control.anfc.effective_rules`); ``g_hat_step`` (m,) ``|Δĝ|`` between the last two NFS updates of :meth:`compute`
     (N on position rows, N·m on Euler rows; 0 before the second update); ``tau`` (n+2,) and its parts (n+2,) each, which sum to it:
     ``tau_g_hat`` = Jᵀĝ, ``tau_sgn`` = −JᵀK_ε sgn(γ), ``tau_p`` = −JᵀK_Pγ, ``tau_i`` = −JᵀK_I∫γ,
     ``tau_force`` = −JᵀF_ext (zero unless ``measured_force``).
@@ -184,7 +184,7 @@ class ANFC(TaskSpaceController):
                            np.array([self.gamma_w, self.gamma_center, self.gamma_sigma, self.nfs.sigma_floor]))
 
     def compiled_signals(self) -> CompiledSignals:
-        """τ, ∫γ, ĝ and the NFS's smoothness signals (1/Σφ², |Δĝ|), which only the loop sees."""
+        """τ, ∫γ, ĝ and the NFS's smoothness signals (1/Σφ², ``|Δĝ|``), which only the loop sees."""
         return super().compiled_signals()._replace(effective_rules=RULES_SIGNAL, update_step=UPDATE_STEP_SIGNAL)
 
     def chi(self, zeta, qdot, reference: Reference) -> np.ndarray:

@@ -176,7 +176,7 @@ class ComputedTorque(TaskSpacePID):
         return "the controller model's chain has no compiled kernels (momaslope.model.compiled)"
 
     def compensation_model(self) -> CompiledModel | None:
-        """The controller model as a :class:`~momaslope.model.compiled.CompiledModel` (None: redundant arm)."""
+        """The controller model as a :class:`~momaslope.model.compiled.flatten.CompiledModel` (None: redundant arm)."""
         return self._compiled_model
 
     def _law(self):
@@ -209,7 +209,7 @@ class SlidingMode(TaskSpaceController):
         τ = Jᵀ·{−K_s·sat(γ/Φ) − K_P·γ} − Jᵀ·F_ext,   sat(y) = clip(y, −1, 1)
 
     (Φ = 0: sat(γ/Φ) is sgn(γ)). The classical robust law (Slotine & Li, *Applied Nonlinear Control*,
-    ch. 7) in the task space of Liu & Li: outside the layer |γ| ≤ Φ the switching term K_s opposes the
+    ch. 7) in the task space of Liu & Li: outside the layer ``|γ| ≤ Φ`` the switching term K_s opposes the
     bounded g of eq. (12); inside it the law is a proportional feedback of gain K_P + K_s/Φ. Stateless.
 
     Parameters
@@ -226,7 +226,7 @@ class SlidingMode(TaskSpaceController):
     -----
     Inside the layer the loop gain is K_P + K_s/Φ (200 with the defaults), twice the PID's: a sampled
     controller needs half the PID's control period (< 8·10⁻⁶ s with the defaults on the builtin robot).
-    At longer periods the saturation bounds the instability to a limit cycle of |γ| ≈ Φ: the errors stay
+    At longer periods the saturation bounds the instability to a limit cycle of ``|γ| ≈ Φ``: the errors stay
     small but τ chatters at the sampling rate.
 
     Signals: ``x``, ``x_dot``, ``e``, ``e_dot`` (6,); ``gamma`` (m,); ``tau`` (n+2,) and its parts

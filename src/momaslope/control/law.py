@@ -8,7 +8,7 @@ with γ = ė + Λe (eq. 11), J_c the controlled rows of J, s(γ) = sgn(γ) or, w
 clip(γ/Φ, −1, 1), and c = ĝ (ANFC), the model's g (computed torque) or nothing (PID; the sliding mode is
 the same law with K_ε = K_s and K_I = 0). The Python controllers (:mod:`~momaslope.control.task_space`)
 and the compiled loop (:mod:`momaslope.sim.compiled_loop`) call these kernels alike, so the law exists
-once. They are Numba kernels (:func:`momaslope._jit.kernel`: no reference counting, no allocation, no array
+once. They are Numba kernels (``momaslope._jit.kernel``: no reference counting, no allocation, no array
 returned) on float64/int64 arrays that write into caller-owned outputs; callable from Python too (with a few
 µs of dispatch per call).
 """
@@ -109,8 +109,10 @@ TASK_GAMMA, TASK_X_GAMMA_DOT, TASK_X_GAMMA_DDOT = 0, 1, 2
 #: ``x_gamma_ddot`` (ẋ_γ, ẍ_γ of eq. 11) are the arguments of g in eq. (12).
 CHI_BLOCKS = ("zeta", "zeta_dot", "qdot", "x", "x_dot", "x_d", "x_d_dot", "x_d_ddot", "x_gamma_dot",
               "x_gamma_ddot")
+#: The kernel code of each block of :data:`CHI_BLOCKS` (its index there).
 (BLOCK_ZETA, BLOCK_ZETA_DOT, BLOCK_QDOT, BLOCK_X, BLOCK_X_DOT, BLOCK_X_D, BLOCK_X_D_DOT, BLOCK_X_D_DDOT,
  BLOCK_X_GAMMA_DOT, BLOCK_X_GAMMA_DDOT) = range(len(CHI_BLOCKS))
+#: {block name: kernel code} of :data:`CHI_BLOCKS`.
 CHI_BLOCK_CODES = {name: code for code, name in enumerate(CHI_BLOCKS)}
 
 # Rows of the ``parts`` (N_PARTS, n+2) array of :func:`task_space_torque`: the torque of each term of (17).
@@ -321,7 +323,7 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
 def model_compensation(params, model_work, law, work, zeta, qdot, pose, jacobian, reference, g):
     """Computed torque's c of eq. (17): g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eqs. (9), (12) into ``g``, with ẋ_γ, ẍ_γ of
     eq. (11) from the measured x, ẋ = Jq̇ and the reference, and (M̄, V̄, Ḡ) of the controller model
-    ``params`` (a :class:`~momaslope.model.compiled.ModelParams`; ``model_work`` its own workspace).
+    ``params`` (a :class:`~momaslope.model.compiled.layout.ModelParams`; ``model_work`` its own workspace).
 
     The law's rows must make a square J_c (m = n + 2). Writes ẋ, the errors and the task rows of ``work``
     (as :func:`control_step` does again). Returns False if J_c is exactly singular.

@@ -270,7 +270,7 @@ class NeuralFuzzySystem:
         return self.copy()
 
     def snapshot(self):
-        """Return an :class:`NFSSnapshot` of the parameters, for :meth:`restore`."""
+        """Return an :class:`~momaslope.control.nfs.NFSSnapshot` of the parameters, for :meth:`restore`."""
         parameters = self._theta.copy()
         parameters.flags.writeable = False
         return NFSSnapshot(parameters=parameters, shape=self._shape)
@@ -288,7 +288,7 @@ class NeuralFuzzySystem:
 
     def kernel_arrays(self):
         """The internal arrays (centers, widths, inv_widths, weights, phi, g) that the Numba kernels of
-        :mod:`momaslope.control._nfs_kernels` update in place, for compiled callers. Not copies: a caller
+        ``momaslope.control._nfs_kernels`` update in place, for compiled callers. Not copies: a caller
         that writes them must keep ``inv_widths == 1/widths`` and widths >= ``sigma_floor``."""
         return (self._centers, self._widths, self._inv_widths, self._weights, self._phi, self._g)
 

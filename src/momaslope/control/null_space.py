@@ -128,7 +128,7 @@ def static_zmp_margin_gradient(model, zeta: np.ndarray) -> tuple[float, np.ndarr
 
     Statically the ZMP is p = c − (c_z/g_z)·g on the slope (c the centre of mass in S, g gravity in S), so
     ∂p/∂q = J_c,xy − (g_xy/g_z)·J_c,z with Pinocchio's centre-of-mass Jacobian J_c; the margin is ±the
-    distance to the nearest point k of the support triangle's boundary, so ∂m/∂q = ±(p − k)ᵀ/|p − k|·∂p/∂q.
+    distance to the nearest point k of the support triangle's boundary, so ∂m/∂q = ±(p − k)ᵀ/‖p − k‖·∂p/∂q.
     """
     zeta = np.asarray(zeta, dtype=float)
     platform = model.robot.platform
@@ -216,7 +216,7 @@ class NullSpaceController:
     Parameters
     ----------
     inner : a :class:`~momaslope.control.task_space.TaskSpaceController` controlling all six rows of x.
-    objective : :class:`NullSpaceObjective`.
+    objective : :class:`~momaslope.control.null_space.NullSpaceObjective`.
     projector_model : the model whose kinematics give J and whose M_q the dynamic projector uses (a
         nominal model: the controller model of the run) and on which the contact gradients are evaluated.
     posture : (n,) q_posture (rad) if ``objective.posture`` is None and no ``reference_joints``.

@@ -1,5 +1,5 @@
-"""The controller protocol: what every loop calls (:class:`Controller`), and what the compiled loops call as well
-(:class:`CompiledController`). A controller of your own follows :class:`Controller`; nothing else is probed.
+"""The controller protocol: what every loop calls (:class:`~momaslope.control.protocol.Controller`), and what the
+compiled loops call as well (:class:`~momaslope.control.protocol.CompiledController`). A controller of your own follows :class:`Controller`; nothing else is probed.
 
 A controller is a small explicit object with an internal state vector (∫γ, adaptive parameters, ...). It is
 evaluated *without* side effects by :meth:`Controller.evaluate`, which returns the torque, the time derivative
@@ -42,6 +42,8 @@ __all__ = ["ControlOutput", "Controller", "CompiledController", "CompiledSignals
 class ControlOutput:
     """What a controller computes at one instant.
 
+    Attributes
+    ----------
     tau : (n+2,) actuator torques τ = [τ_L, τ_R, τ_1..τ_n] (N·m).
     state_rate : d/dt of the controller's flat state vector (same shape as ``get_state()``).
     signals : named internal signals (1-D arrays or floats) for logging, e.g. ``"gamma"``, ``"g_hat"``; each
@@ -83,7 +85,7 @@ class Controller(Protocol):
 class CompiledSignals(NamedTuple):
     """Which of a compiled controller's signals the compiled loops record at the log times (signal keys, None
     for none): the torque applied, ∫γ before the step, the compensation c of eq. (17), and the NFS's
-    smoothness signals (1/Σφ² of the last evaluation, |Δĝ| of the last update). The rest of its signals are
+    smoothness signals (1/Σφ² of the last evaluation, ``|Δĝ|`` of the last update). The rest of its signals are
     rebuilt from these by :meth:`CompiledController.signals_at`."""
 
     torque: str
@@ -116,11 +118,11 @@ class CompiledController(Controller, Protocol):
         """(∫γ (m,), calls of ``compute`` so far, held compensation (m,)): copies for a compiled loop to start from."""
 
     def compiled_signals(self) -> CompiledSignals:
-        """The signals a compiled loop records (:class:`CompiledSignals`)."""
+        """The signals a compiled loop records (:class:`~momaslope.control.protocol.CompiledSignals`)."""
 
     def compensation_model(self):
         """The controller model of a ``COMPENSATION_MODEL`` law (computed torque), a
-        :class:`~momaslope.model.compiled.CompiledModel`, or None."""
+        :class:`~momaslope.model.compiled.flatten.CompiledModel`, or None."""
 
     def signals_at(self, zeta: np.ndarray, qdot: np.ndarray, reference: Reference, *, integral=None,
                    compensation=None, f_ext: np.ndarray | None = None) -> ControlOutput:

@@ -50,6 +50,7 @@ class TaskSpaceController:
     """
 
     name = "task_space"
+    #: The compensation c of eq. (17): a ``COMPENSATION_*`` code of :mod:`momaslope.control.law` (none here).
     compensation = COMPENSATION_NONE
     #: Name of the compensation signal (``"g_hat"``, ``"g"``), or None when c ≡ 0.
     compensation_name: str | None = None
@@ -70,6 +71,8 @@ class TaskSpaceController:
         rows = task_rows(task_indices, self.n_q)
         m = rows.size
         self.n_task = m
+        #: The controlled rows and the diagonals (m,) of K_P, K_I, Λ, K_ε and Φ
+        #: (a :class:`~momaslope.control.law.LawGains`).
         self.gains = LawGains(rows=rows, k_p=diagonal_gain(k_p, "k_p", m, positive=True),
                               k_i=diagonal_gain(k_i, "k_i", m, positive=False),
                               lam=diagonal_gain(lam, "lam", m, positive=True),

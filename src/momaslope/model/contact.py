@@ -19,7 +19,7 @@ Lateral (along Y_m): the total is −λ₃ (eq. 6); rigid-body statics does not 
 **Assumption:** it is split in proportion to the wheels' normal loads (both wheels then use the same
 fraction of their lateral grip); equally if their sum is not positive.
 
-**Measures.** Friction demand μ_req = |tangential| / N per wheel (∞ when N ≤ 0); the zero-moment point
+**Measures.** Friction demand μ_req = ‖tangential‖ / N per wheel (∞ when N ≤ 0); the zero-moment point
 (centre of pressure) on the surface and its signed distance to the support triangle (positive inside,
 the distance to the nearest edge; negative outside, minus the distance to the triangle); the force-angle
 stability measure of Papadopoulos & Rey: for each tip-over axis â_i (an edge of the triangle) with l_i the

@@ -38,7 +38,8 @@ def mujoco_dynamics(mj_model, zeta: np.ndarray, zeta_dot: np.ndarray) -> tuple[n
 
 def dynamics_differences(model: SlopeModel, rng: np.random.Generator, *, samples: int = 5,
                          mj_model=None) -> tuple[float, float]:
-    """Largest |M_MuJoCo − M| and |bias_MuJoCo − (V ζ̇ + G)| over ``samples`` random states (kg·m², N·m).
+    """Largest ``|M_MuJoCo − M|`` and ``|bias_MuJoCo − (V ζ̇ + G)|`` over ``samples`` random states
+    (kg·m², N·m).
 
     States: platform position in [−2, 2] m, every angle in [−π, π], ζ̇ standard normal.
     """

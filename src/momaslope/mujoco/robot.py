@@ -203,7 +203,7 @@ class MujocoRobot:
         return ContactState(longitudinal, lateral, normal, friction, liftoff, tilt)
 
     def wheel_slip_speeds(self) -> np.ndarray:
-        """|slip velocity| (m/s) of the two wheels' contact points."""
+        """The slip speed ‖slip velocity‖ (m/s) of the two wheels' contact points."""
         return np.hypot(*self.slip_velocities())
 
 

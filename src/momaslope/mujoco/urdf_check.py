@@ -70,8 +70,8 @@ def urdf_check_model(model: SlopeModel):
 
 def urdf_differences(model: SlopeModel, rng: np.random.Generator, *, samples: int = 5,
                      check=None) -> tuple[float, float, float]:
-    """Largest |M_MuJoCo − M|, |bias_MuJoCo − (V ζ̇ + G)| and |tip pose difference| (position in m plus
-    rotation-matrix entries) over ``samples`` random states, with MuJoCo's own URDF import.
+    """Largest ``|M_MuJoCo − M|``, ``|bias_MuJoCo − (V ζ̇ + G)|`` and ``|tip pose difference|`` (position in m
+    plus rotation-matrix entries) over ``samples`` random states, with MuJoCo's own URDF import.
 
     States: platform position in [−2, 2] m, every angle in [−π, π], ζ̇ standard normal.
     """

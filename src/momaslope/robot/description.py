@@ -104,7 +104,7 @@ class Arm:
 class RobotDescription:
     """A nonholonomic mobile manipulator: platform + arm, with its name and where it came from.
 
-    ``arm`` is an :class:`Arm` of DH rows or a :class:`~momaslope.robot.urdf.UrdfArm` read from URDF; both
+    ``arm`` is an :class:`~momaslope.robot.description.Arm` of DH rows or a :class:`~momaslope.robot.urdf.UrdfArm` read from URDF; both
     have ``links`` with a ``body`` and a ``torque_limit`` each.
     """
 

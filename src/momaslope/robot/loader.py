@@ -1,6 +1,6 @@
 """Loading robot descriptions from TOML, with validation at the boundary.
 
-A file is parsed with :mod:`tomllib`, checked against a strict pydantic schema (unknown keys and wrong
+A file is parsed with ``tomllib``, checked against a strict pydantic schema (unknown keys and wrong
 types are errors) and physical checks (finite positive masses, symmetric positive-definite inertias that
 satisfy the triangle inequality), then turned into :class:`~momaslope.robot.description.RobotDescription`.
 Every failure is a :class:`~momaslope.errors.RobotFileError` naming the file, the field and what is allowed.
@@ -126,7 +126,7 @@ def _body(schema: BodySchema | LinkSchema) -> RigidBody:
 
 
 def robot_from_dict(data: dict, *, source: str = "<dict>", folder: Path | None = None) -> RobotDescription:
-    """Validate a parsed robot document and build a :class:`RobotDescription`.
+    """Validate a parsed robot document and build a :class:`~momaslope.robot.description.RobotDescription`.
 
     An ``[arm]`` table with ``urdf`` reads the arm from that URDF (:func:`momaslope.robot.urdf.load_urdf_arm`),
     relative paths resolved from ``folder`` (default: the current directory).

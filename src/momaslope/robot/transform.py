@@ -14,7 +14,7 @@ __all__ = ["combine_bodies", "with_payload", "scaled_robot"]
 def combine_bodies(first: RigidBody, second: RigidBody) -> RigidBody:
     """One rigid body equivalent to two rigidly joined ones given in the same frame (parallel-axis theorem).
 
-    m = m₁ + m₂, c = (m₁c₁ + m₂c₂)/m, I = Σ I_k + m_k(|d_k|²·1 − d_k d_kᵀ) with d_k = c_k − c.
+    m = m₁ + m₂, c = (m₁c₁ + m₂c₂)/m, I = Σ I_k + m_k(‖d_k‖²·1 − d_k d_kᵀ) with d_k = c_k − c.
     """
     mass = first.mass + second.mass
     com = (first.mass * np.asarray(first.com) + second.mass * np.asarray(second.com)) / mass

@@ -252,7 +252,7 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     scheduler
         Address of a running scheduler (``tcp://HOST:PORT``) instead of a local cluster.
     warm_up
-        :func:`register_warm_up`: every worker compiles or loads the kernels before its first run.
+        :func:`~momaslope.runs.batch.register_warm_up`: every worker compiles or loads the kernels before its first run.
     timeout_s
         Seconds to wait for the scheduler.
 

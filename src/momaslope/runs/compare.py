@@ -31,22 +31,31 @@ def compare(scenario: Scenario | str | Path, out_dir: str | Path, *,
 
     Parameters
     ----------
-    scenario : a :class:`~momaslope.sim.scenario.Scenario`, or a builtin name or TOML path.
-    out_dir : the comparison's folder.
-    controllers : names from the controller registry (``momaslope controllers`` lists them).
-    figures : each run's own PNG figures as well.
-    client : a ``distributed.Client`` (:func:`~momaslope.runs.batch.open_client`): the runs in parallel on
-        its workers; ``None`` runs them here one after the other, where ``progress_for(name)`` may return a
-        progress callback for that run.
-    on_run : ``on_run(row)`` as each run finishes, ``row = {"controller", "status", "failure_time_s",
+    scenario : Scenario, str or Path
+        A :class:`~momaslope.sim.scenario.Scenario`, or a builtin name or TOML path.
+    out_dir : str or Path
+        The comparison's folder.
+    controllers : sequence of str
+        Names from the controller registry (``momaslope controllers`` lists them).
+    figures : bool
+        Each run's own PNG figures as well.
+    client : distributed.Client, optional
+        A client of :func:`~momaslope.runs.batch.open_client`: the runs in parallel on its workers; ``None``
+        runs them here one after the other.
+    on_run : callable, optional
+        ``on_run(row)`` as each run finishes, ``row = {"controller", "status", "failure_time_s",
         "failure_cause", "metrics"}``.
-    summary_figure : ``out_dir/comparison.png``, a box plot per controller of the RMS and max position error
-        and the RMS torque.
+    progress_for : callable, optional
+        Without a client: ``progress_for(name)`` may return a progress callback for the run of ``name``.
+    summary_figure : bool
+        ``out_dir/comparison.png``, a box plot per controller of the RMS and max position error and the RMS
+        torque.
 
     Returns
     -------
-    {name: :class:`~momaslope.runs.report.RunReport`}; a run that raised has ``result = None`` and metrics
-    ``{"status": "error", "failure_cause": ...}``. An interrupted batch returns the runs that ran.
+    dict of str to RunReport
+        {name: :class:`~momaslope.runs.report.RunReport`}; a run that raised has ``result = None`` and metrics
+        ``{"status": "error", "failure_cause": ...}``. An interrupted batch returns the runs that ran.
     """
     scenario = as_scenario(scenario)
     scenarios = {name: scenario.with_({"controller.name": name}) for name in controllers}

@@ -10,7 +10,7 @@ Summary quantities:
   times, with p the end-effector position of the measured ζ on each plant (what the controller tracks);
   ``rms_path_difference_true_mm`` uses the position MuJoCo itself computes (which includes penetration
   and tilt, that ζ does not see);
-* ``max_slip_speed_mm_s`` — the largest |slip velocity| of either wheel's contact point on MuJoCo;
+* ``max_slip_speed_mm_s`` — the largest slip speed ‖slip velocity‖ of either wheel's contact point on MuJoCo;
   ``slip_distance_mm`` — per wheel ("L", "R"), the path length the contact point slid;
 * ``normal_force_n`` — per contact [L, R, C], the mean and minimum of MuJoCo's normal force, against the
   model's normal forces (:func:`momaslope.model.contact.contact_forces`, the run's contact columns) along the

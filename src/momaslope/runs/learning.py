@@ -23,8 +23,9 @@ from ..analysis.metrics import compute_metrics
 
 __all__ = ["exact_g", "g_error", "TrialRecord", "learning_trials", "LEARNING_COLUMNS", "LEARNING_CSV", "LEARNING_PNG"]
 
-#: Columns of ``learning.csv``, one row per trial.
+#: Files a learning study writes into its folder: the table of the trials and its figure.
 LEARNING_CSV, LEARNING_PNG = "learning.csv", "learning.png"
+#: Columns of ``learning.csv``, one row per trial.
 LEARNING_COLUMNS = ("trial", "rms_position_error_mm", "max_position_error_mm", "rms_g_error")
 
 
@@ -60,8 +61,9 @@ def g_error(setup: RunSetup, result: Result, *, every: int = 1) -> tuple[float, 
 
 @dataclass
 class TrialRecord:
-    """One trial of :func:`learning_trials`: its number (1-based), the metrics of :func:`compute_metrics`
-    (plus ``rms_g_error``), its Result and the NFS parameters it ended with (an ``NFSSnapshot``)."""
+    """One trial of :func:`learning_trials`: its number (1-based), the metrics of
+    :func:`~momaslope.analysis.metrics.compute_metrics` (plus ``rms_g_error``), its Result and the NFS parameters
+    it ended with (an :class:`~momaslope.control.nfs.NFSSnapshot`)."""
 
     trial: int
     metrics: dict

@@ -33,7 +33,7 @@ class RunReport:
 
 
 def scenario_metrics(scenario: Scenario, result: Result, *, torque_limits, n_joints: int) -> dict:
-    """:func:`compute_metrics` with the scenario's force step and tolerances, labelled with its names."""
+    """:func:`~momaslope.analysis.metrics.compute_metrics` with the scenario's force step and tolerances, labelled with its names."""
     force = scenario.disturbances.force
     metrics = compute_metrics(result, torque_limits=torque_limits, n_joints=n_joints,
                               force_start_s=force.start_s if force.enabled else None,

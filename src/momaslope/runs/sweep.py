@@ -75,7 +75,7 @@ def sweep(scenario: Scenario | str | Path, variations, out_dir: str | Path, *, c
     Returns
     -------
     Rows: the values, the folder, the status (with ``failure_time_s`` and ``failure_cause``) and
-    :data:`SWEEP_METRICS`.
+    :data:`~momaslope.runs.sweep.SWEEP_METRICS`.
     """
     scenario = as_scenario(scenario)
     variations = variation_list(variations)

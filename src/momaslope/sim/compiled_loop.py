@@ -86,7 +86,7 @@ class DisturbanceArrays(NamedTuple):
 
 
 def recorded_offsets(layout: LogLayout, signals) -> np.ndarray:
-    """The ``offsets`` array of :func:`_loop` for ``layout`` and the controller's recorded signals (a
+    """The ``offsets`` array of the compiled loop kernel ``_loop`` for ``layout`` and the controller's recorded signals (a
     :class:`~momaslope.control.protocol.CompiledSignals`): where each recorded quantity starts in a row."""
     offsets = np.full(11, -1, dtype=np.int64)
     for index, block in ((OFFSET_TIME, "time"), (OFFSET_STATE, "zeta"), (OFFSET_TAU, "tau"),

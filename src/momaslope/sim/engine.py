@@ -23,7 +23,7 @@ __all__ = ["EngineChoice", "choose_engine", "unsupported_reason", "step_costs", 
 
 #: The engines a scenario may ask for (``integration.engine``).
 ENGINES = ("auto", "compiled", "python")
-#: The recorded per-step costs (package data of :mod:`momaslope.sim.data`).
+#: The recorded per-step costs (package data of ``momaslope.sim.data``).
 STEP_COSTS_FILE = "step_costs.json"
 
 

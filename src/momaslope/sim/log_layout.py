@@ -40,29 +40,41 @@ __all__ = ["LogLayout", "RunLog", "BLOCKS", "POSE_NAMES", "POSITION_NAMES", "EUL
 
 #: The six task coordinates x (eq. 2) as they name columns.
 POSE_NAMES = ("p_x", "p_y", "p_z", "euler_phi", "euler_theta", "euler_psi")
+#: The position rows and the Euler-angle rows of :data:`POSE_NAMES`.
 POSITION_NAMES, EULER_NAMES = POSE_NAMES[:3], POSE_NAMES[3:]
 #: The components of F_ext (force along B's axes, then the generalised forces of the Euler angles).
 FORCE_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-#: The model's contact block (:mod:`momaslope.sim.contact_log`): the normal forces [left, right, caster] (N),
-#: the drive wheels' friction demands μ_req, the ZMP on the slope (m), its signed margin to the support triangle
-#: (m) and the force-angle stability measure.
+#: The model's contact block (:mod:`momaslope.sim.contact_log`): the normal forces [left, right, caster] (N).
 CONTACT_NORMAL = ("normal_force_left_n", "normal_force_right_n", "normal_force_caster_n")
+#: The contact block: the drive wheels' friction demands μ_req [left, right].
 CONTACT_DEMAND = ("friction_demand_left", "friction_demand_right")
+#: The contact block: the ZMP on the slope (m), its signed margin to the support triangle (m) and the
+#: force-angle stability measure.
 CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE = ("zmp_x_m", "zmp_y_m"), "zmp_margin_m", "force_angle_measure"
+#: The model's contact block (:mod:`momaslope.sim.contact_log`), every column in log order: the normal forces,
+#: the friction demands, the ZMP, its margin and the force-angle measure.
 CONTACT_COLUMNS = (*CONTACT_NORMAL, *CONTACT_DEMAND, *CONTACT_ZMP, CONTACT_ZMP_MARGIN, CONTACT_FORCE_ANGLE)
 #: MuJoCo's wheels and contacts as they name the ``mujoco`` block's columns.
 MUJOCO_WHEELS, MUJOCO_CONTACTS = ("L", "R"), ("L", "R", "C")
-#: The ``mujoco`` block (MuJoCo plant only), per wheel [L, R]: the contact point's slip velocity along and across
-#: the heading (mm/s) and its slip distance (mm); per contact [L, R, C] the normal and friction force (N);
-#: O_m's height offset (mm), the platform's tilt (deg), the end-effector position MuJoCo computes (m, in B) and a
-#: violation flag (1 from t > 0 when a contact is lost or a wheel slides).
+#: The ``mujoco`` block (MuJoCo plant only), per wheel [L, R]: the contact point's slip velocity along the
+#: heading (mm/s).
 MUJOCO_SLIP_LONG = tuple(f"slip_long_{wheel}" for wheel in MUJOCO_WHEELS)
+#: The ``mujoco`` block, per wheel: the contact point's slip velocity across the heading (mm/s).
 MUJOCO_SLIP_LAT = tuple(f"slip_lat_{wheel}" for wheel in MUJOCO_WHEELS)
+#: The ``mujoco`` block, per wheel: the contact point's slip distance (mm).
 MUJOCO_SLIP_DISTANCE = tuple(f"slip_distance_{wheel}" for wheel in MUJOCO_WHEELS)
+#: The ``mujoco`` block, per contact [L, R, C]: the normal force (N).
 MUJOCO_NORMAL = tuple(f"normal_{contact}" for contact in MUJOCO_CONTACTS)
+#: The ``mujoco`` block, per contact: the friction force (N).
 MUJOCO_FRICTION = tuple(f"friction_{contact}" for contact in MUJOCO_CONTACTS)
+#: The ``mujoco`` block: O_m's height offset (mm), the platform's tilt (deg) and a violation flag (1 from t > 0
+#: when a contact is lost or a wheel slides).
 MUJOCO_LIFTOFF, MUJOCO_TILT, MUJOCO_VIOLATION = "liftoff_mm", "tilt_deg", "contact_violation"
+#: The ``mujoco`` block: the end-effector position MuJoCo computes (m, in B).
 MUJOCO_END_EFFECTOR = ("mj_p_x", "mj_p_y", "mj_p_z")
+#: The ``mujoco`` block (MuJoCo plant only), every column in log order: per wheel its slip velocities and
+#: distance, per contact its normal and friction force, the lift-off, the tilt, the end-effector position and
+#: the violation flag.
 MUJOCO_COLUMNS = (*(name for index in range(len(MUJOCO_WHEELS)) for name in (
                       MUJOCO_SLIP_LONG[index], MUJOCO_SLIP_LAT[index], MUJOCO_SLIP_DISTANCE[index])),
                   *(name for index in range(len(MUJOCO_CONTACTS)) for name in (MUJOCO_NORMAL[index], MUJOCO_FRICTION[index])),

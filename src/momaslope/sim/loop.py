@@ -144,7 +144,7 @@ def _last_time(log: RunLog) -> float:
 
 
 def interruption(exc: KeyboardInterrupt, t: float) -> SimulationInterrupted:
-    """The :class:`SimulationInterrupted` of a KeyboardInterrupt (SIGINT, or the signal it carries) at ``t``."""
+    """The :class:`~momaslope.errors.SimulationInterrupted` of a KeyboardInterrupt (SIGINT, or the signal it carries) at ``t``."""
     return SimulationInterrupted(t, getattr(exc, "signum", signal.SIGINT))
 
 
@@ -172,7 +172,7 @@ def record_sample(row: np.ndarray, layout: LogLayout, model, t: float, zeta: np.
 
 def check_sample(settings: SimulationSettings, t: float, plant_state: np.ndarray, error: np.ndarray,
                  condition: float | None) -> None:
-    """Raise :class:`SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
+    """Raise :class:`~momaslope.errors.SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
     if not np.all(np.isfinite(plant_state)):
         raise SimulationDiverged(t, "non-finite state")
     if condition is not None and not condition < settings.max_jacobian_condition:

@@ -45,7 +45,7 @@ def evaluate_segments(coefficients, step, t, out):
 
 
 class SampledReference:
-    """x_d, ẋ_d, ẍ_d of a :class:`TaskTrajectory` sampled every ``step_s`` and joined by quintic Hermite
+    """x_d, ẋ_d, ẍ_d of a :class:`~momaslope.sim.trajectory.TaskTrajectory` sampled every ``step_s`` and joined by quintic Hermite
     segments: x_d, ẋ_d and ẍ_d are exact at the samples and C² in between, with an error O(step⁶).
 
     Each segment is p(s) = Σ_k c_k s^k, s = (t − t_i)/h, with c0..c2 from the left sample and c3..c5 matching

@@ -25,7 +25,7 @@ from .log_layout import LogLayout
 from .scenario import Scenario
 
 __all__ = ["ResourceEstimate", "LongRunWarning", "estimate_resources", "check_resources", "available_memory_bytes",
-           "LOG_VALUE_BYTES", "LONG_RUN_S", "MAX_CONTROL_STEPS"]
+           "LOG_VALUE_BYTES", "LONG_RUN_S", "MAX_CONTROL_STEPS", "MEMORY_SHARE"]
 
 #: Peak bytes per logged value while the log is kept and written: the float64 log, the CSV's stacked copy and
 #: the text of a row.

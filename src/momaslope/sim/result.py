@@ -1,4 +1,4 @@
-"""What a run is told (:class:`SimulationSettings`) and what it produced (:class:`Result`, :class:`RunStatus`)."""
+"""What a run is told (:class:`~momaslope.sim.result.SimulationSettings`) and what it produced (:class:`Result`, :class:`RunStatus`)."""
 
 from __future__ import annotations
 

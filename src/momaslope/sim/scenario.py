@@ -287,7 +287,7 @@ class Scenario(Table):
 
         Keys are dotted paths (``"integration.plant"``) or top-level names; values are used as they are (a dict
         for a table replaces the keys it names and keeps the others). Text overrides as on the command line
-        (``--set key=value``) go through :func:`apply_overrides` instead.
+        (``--set key=value``) go through :func:`~momaslope.sim.scenario.apply_overrides` instead.
 
         >>> paper.with_({"integration.plant": "mujoco"}, duration_s=2.0)  # doctest: +SKIP
 

@@ -152,7 +152,7 @@ def paper_trajectory_parameters() -> TrajectoryParameters:
     ψ starts at 0; each joint oscillates ±15°–25° at 0.12–0.25 Hz under an envelope that ramps in over
     the first 2 s and out over the last 1.5 s. The end-effector climbs from z = 0.78 m to 1.20 m.
 
-    Its bounds along the run (cond(J), θ away from the Z-Y-Z singularity, |φ|, |ψ|) are checked in
+    Its bounds along the run (cond(J), θ away from the Z-Y-Z singularity, ``|φ|``, ``|ψ|``) are checked in
     ``tests/sim/test_trajectory.py``.
     """
     return TrajectoryParameters(

@@ -16,7 +16,7 @@ turning with φ_L, φ_R, the caster), a URDF arm's visual meshes (the files inli
 that moves its link, see :func:`robot_geometry`), else the arm's links as cylinders along each DH row (d
 along z_{i−1}, then a along x_i) or from joint to joint, the desired end-effector path and the actual
 trace up to the current time, F_ext as an arrow while it acts, and, if the time series has
-:data:`CONTACT_COLUMNS`, the three normal forces as arrows and the support triangle coloured by the ZMP's
+:data:`~momaslope.viz.run_data.CONTACT_COLUMNS`, the three normal forces as arrows and the support triangle coloured by the ZMP's
 margin. Geometry comes from the robot file.
 
 Modules: :mod:`.run_data` (reading the run folder: the only place that names the log's columns),

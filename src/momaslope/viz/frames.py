@@ -71,7 +71,7 @@ def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
 def animation_frames(run: RunData, *, fps: float = 30.0, speed: float = 1.0) -> AnimationFrames:
     """Sample ``run`` every ``speed / fps`` simulated seconds and place every body by forward kinematics.
 
-    The placements are Pinocchio's joint and frame placements of the run's :class:`SlopeModel` in the
+    The placements are Pinocchio's joint and frame placements of the run's :class:`~momaslope.model.SlopeModel` in the
     slope frame S, rotated to B by ᴮR_S = Ry(−θs) (eq. 1).
     """
     import pinocchio as pin

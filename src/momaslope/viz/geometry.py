@@ -29,6 +29,8 @@ class MeshPart:
 class RobotGeometry:
     """Shapes of the robot in its own frames (m), derived from the robot file.
 
+    Attributes
+    ----------
     body_size, body_centre : the box of uniform density with the body's mass and principal inertias
         (m(b² + c²)/12, ...), centred at the body's COM in frame m; its width is capped so the wheels show.
     wheel_radius, wheel_width : r_f, and the disc width from the diametral inertia m(3r² + w²)/12.

@@ -1,7 +1,7 @@
 """Reading a run folder for the animation: the model (``scenario.toml``) and the logged series
 (``timeseries.csv``).
 
-Every column of ``timeseries.csv`` that the viz package reads is looked up in one function, :func:`_read_columns`,
+Every column of ``timeseries.csv`` that the viz package reads is looked up in one function, ``_read_columns``,
 by the run's :class:`~momaslope.sim.log_layout.LogLayout`; the rest of the package takes the series by meaning
 (:class:`RunSeries`).
 """
@@ -48,7 +48,7 @@ class RunSeries:
 @dataclass(frozen=True, eq=False)
 class RunData:
     """What an animation needs from a run folder: the model, the logged columns (by name, as read) and the
-    series drawn from them (:class:`RunSeries`)."""
+    series drawn from them (:class:`~momaslope.viz.run_data.RunSeries`)."""
 
     folder: Path
     name: str

@@ -21,11 +21,11 @@ parents before children, one coordinate per joint (ζᵢ belongs to joint i). Jo
 prismatic along x, y, z of the joint frame; 3, 4, 5 = revolute about x, y, z.
 
 Data layout. The kernels take few, flat arrays. They are compiled without Numba's reference counting
-(:func:`momaslope._jit.kernel`), which would otherwise cost an atomic operation per array argument at every
+(``momaslope._jit.kernel``), which would otherwise cost an atomic operation per array argument at every
 call.
 ``nj`` = n + 5 joints; rotations are stored row-major (9 values).
 
-* :class:`ModelParams` (read-only):
+* :class:`~momaslope.model.compiled.layout.ModelParams` (read-only):
 
   - ``joint_index`` (nj, 3) int64 — columns ``PARENT`` (−1 for the root), ``JOINT_TYPE``, ``EE_SUPPORT``
     (1 if the joint moves the end-effector, i.e. is the last joint or one of its ancestors);
@@ -37,22 +37,24 @@ call.
     (9), ``C_EE_ROTATION`` (9) and ``C_EE_TRANSLATION`` (3, m): the end-effector frame (DH frame n) in the
     last joint's frame; ``C_WHEEL_RADIUS`` r_f and ``C_TRACK`` d_m (m).
 
-* :class:`Workspace` (scratch; one per thread): ``joints`` (nj, 78 + nj + nq) per-joint rows (columns
-  ``W_*``: placement in S, ᴼSᵢ, inertia in S, composite inertia, v, a, f, ζ̇ᵢ, (dS̄/dt·q̇)ᵢ, RNEA τᵢ, column i
-  of ∂x/∂ζ, column i of J (i < nq), row i of M, row i of S̄ᵀMS̄ (i < nq)); ``system`` (38,) (pose, end-effector
-  placement, S(ξ), 3×3 scratch); ``stages`` (6, 2n+7) (RK4 k1..k4, stage state, argument buffer).
+* :class:`~momaslope.model.compiled.layout.Workspace` (scratch; one per thread): ``joints``
+  (nj, 78 + nj + nq) per-joint rows (columns ``W_*``: placement in S, ᴼSᵢ, inertia in S, composite inertia,
+  v, a, f, ζ̇ᵢ, (dS̄/dt·q̇)ᵢ, RNEA τᵢ, column i of ∂x/∂ζ, column i of J (i < nq), row i of M, row i of S̄ᵀMS̄
+  (i < nq)); ``system`` (38,) (pose, end-effector placement, S(ξ), 3×3 scratch); ``stages`` (6, 2n+7) (RK4
+  k1..k4, stage state, argument buffer).
 
 Package layout: :mod:`.layout` (the columns of the arrays below); the Featherstone kernels by idea in
 :mod:`.kinematics` (S(ξ), placements, spatial velocities and accelerations, pose, J, J̇q̇), :mod:`.dynamics`
 (RNEA, CRBA, eq. 7), :mod:`.integration` (RK4 and semi-implicit Euler steps) and :mod:`.task_force`
-(computed torque's eq. 9); :mod:`.flatten` (:class:`CompiledModel`: Pinocchio's chain flattened into those
-arrays).
+(computed torque's eq. 9); :mod:`.flatten` (:class:`~momaslope.model.compiled.flatten.CompiledModel`:
+Pinocchio's chain flattened into those arrays).
 
 Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns nothing (a kernel
-without reference counting must not return an array: :mod:`momaslope._jit`), and allocates nothing — except
-:func:`task_space_force`, an ordinary ``njit`` function with a few small scratch arrays. Kernels assume valid, C-contiguous float64 inputs of the right sizes (checked by the
-:class:`CompiledModel` methods, not inside the kernels). A compiled caller passes the two namedtuples as
-ordinary arguments::
+without reference counting must not return an array: ``momaslope._jit``), and allocates nothing — except
+:func:`~momaslope.model.compiled.task_force.task_space_force`, an ordinary ``njit`` function with a few small
+scratch arrays. Kernels assume valid, C-contiguous float64 inputs of the right sizes (checked by the
+:class:`~momaslope.model.compiled.flatten.CompiledModel` methods, not inside the kernels). A compiled caller
+passes the two namedtuples as ordinary arguments::
 
     compiled = CompiledModel.from_model(slope_model)
     params, work = compiled.params, compiled.workspace()

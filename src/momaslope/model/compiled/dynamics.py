@@ -211,7 +211,7 @@ def bias(params, work, zeta, zeta_dot, acceleration, out):
 
 @kernel
 def forward_dynamics(params, work, zeta, qdot, tau, f_ext, out):
-    """q̈ (n+2,) of eq. (7) into ``out`` (rad/s²), as :meth:`SlopeModel.forward_dynamics`.
+    """q̈ (n+2,) of eq. (7) into ``out`` (rad/s²), as :meth:`~momaslope.model.SlopeModel.forward_dynamics`.
 
     S̄ᵀMS̄ q̈ = τ + JᵀF_ext − S̄ᵀ·RNEA(ζ, S̄q̇, dS̄/dt·q̇), solved by Cholesky. ``tau`` (n+2,) = [τ_L, τ_R,
     τ_1..τ_n] (N·m); ``f_ext`` (6,) conjugate to x (all zeros: no external force, J is not computed).

@@ -31,7 +31,8 @@ def _skew_squared(vector: np.ndarray) -> np.ndarray:
 class CompiledModel:
     """The chain of a :class:`~momaslope.model.SlopeModel` as flat arrays, with array-in/array-out methods.
 
-    ``params`` (:class:`ModelParams`, read-only) is the fixed model; ``work`` (:class:`Workspace`) the scratch
+    ``params`` (:class:`~momaslope.model.compiled.layout.ModelParams`, read-only) is the fixed model; ``work``
+    (:class:`~momaslope.model.compiled.layout.Workspace`) the scratch
     data the methods use (as Pinocchio's ``model``/``data``). Compiled callers pass ``params`` and a
     :meth:`workspace` of their own to the module's kernels. Each method checks shapes, calls its kernel and
     returns new arrays.
@@ -58,7 +59,7 @@ class CompiledModel:
         ------
         ModelError
             If the chain is not one joint per ζ coordinate in ζ order with parents first, uses a joint type
-            without a code in :data:`JOINT_TYPE_CODES`, or the end-effector is not on the last joint.
+            without a code in :data:`~momaslope.model.compiled.layout.JOINT_TYPE_CODES`, or the end-effector is not on the last joint.
         """
         pin_model = slope_model.pin_model
         nj = pin_model.njoints - 1

@@ -91,7 +91,7 @@ def task_space_force(params, work, zeta, qdot, jacobian, rows, x_dot_star, x_ddo
       ζ̈ᵤ = dS̄/dt·u and ẍ(ζ̇, ζ̈) the end-effector acceleration (the Hessian of x is symmetric);
     * M ζ̈ + V(ζ, ζ̇)w + G = ¼[RNEA₂(ζ̇ + w, 2ζ̈) − RNEA₋₂(ζ̇ − w, −2ζ̈)] with w = S̄u, ζ̈ = S̄a + dS̄/dt·u
       and RNEA_s(v, a) = Ma + V(ζ, v)v + s·G: V is the Christoffel form (Ṁ − 2V skew-symmetric), the one
-      ``pin.computeCoriolisMatrix`` returns and :meth:`SlopeModel.task_space` uses.
+      ``pin.computeCoriolisMatrix`` returns and :meth:`~momaslope.model.SlopeModel.task_space` uses.
 
     Two end-effector accelerations, two RNEA passes and an m × m LU (with a few small scratch arrays).
     Returns False (``out`` untouched) if J_c is exactly singular.
