@@ -93,11 +93,6 @@ nitpick_ignore_regex = [
     # pydantic (Scenario is a pydantic model), Pinocchio, MuJoCo, Dask/distributed, click, matplotlib
     (r"py:.*", r"(pydantic|annotated_types|pinocchio|pin|mujoco|distributed|dask|click|matplotlib)(\..*)?"),
     (r"py:.*", r"(BaseModel|ConfigDict|FieldInfo|Client|LocalCluster|Figure|Axes)"),
-    # the constraint metadata pydantic and annotated_types put into the schemas' field annotations
-    (r"py:class", r"(AllowInfNan|Ge|Gt|Le|Lt|MinLen|MaxLen|Field|NoneType|Annotated)"),
-    # the schemas' own annotation aliases (module-level Annotated types, not documented objects)
-    (r"py:class", r"_?(Finite|NonNegative|Positive|Gain|NonNegativeGain|bounded|Inertia|PositiveInertia|Matrix3|"
-                  r"Length|Mass)"),
 ]
 nitpicky = True
 
