@@ -17,7 +17,8 @@ import numpy as np
 
 from ..errors import ModelError
 from ..model.compiled import CompiledModel, pose_and_jacobian, task_space_force
-from .law import CHI_BLOCK_CODES, TASK_X_GAMMA_DDOT, TASK_X_GAMMA_DOT, assemble_chi
+from .inputs import CHI_BLOCK_CODES
+from .law import TASK_X_GAMMA_DDOT, TASK_X_GAMMA_DOT, assemble_chi
 from .nfs import NeuralFuzzySystem
 
 __all__ = ["reference_chi", "reference_g", "chi_range", "evenly_spaced_system", "experience_system",

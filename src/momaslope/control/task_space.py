@@ -16,7 +16,8 @@ from ..reference import Reference
 from ._checks import control_period, diagonal_gain, require_kinematics, task_rows
 from .protocol import CompiledSignals, ControlOutput
 from .error_system import TaskErrors, stack_reference
-from .law import (CHI_BLOCK_CODES, COMPENSATION_NONE, N_PARTS, NFS_HOLD, PART_COMPENSATION, PART_FORCE,
+from .inputs import CHI_BLOCK_CODES
+from .law import (COMPENSATION_NONE, N_PARTS, NFS_HOLD, PART_COMPENSATION, PART_FORCE,
                   PART_INTEGRAL, PART_PROPORTIONAL, PART_SWITCHING, CompiledLaw, LawGains, LawWorkspace,
                   control_step, make_law_workspace,
                   SOURCE_CHI, SOURCE_COMPENSATION, SOURCE_ERROR, SOURCE_ERROR_RATE, SOURCE_GAMMA, SOURCE_INTEGRAL,
@@ -53,6 +54,7 @@ class TaskSpaceController:
     """
 
     name = "task_space"
+    #: The compensation c of eq. (17): a ``COMPENSATION_*`` code of :mod:`momaslope.control.law` (none here).
     compensation = COMPENSATION_NONE
     #: Name of the compensation signal (``"g_hat"``, ``"g"``), or None when c ≡ 0.
     compensation_name: str | None = None
@@ -73,6 +75,8 @@ class TaskSpaceController:
         rows = task_rows(task_indices, self.n_q)
         m = rows.size
         self.n_task = m
+        #: The controlled rows and the diagonals (m,) of K_P, K_I, Λ, K_ε and Φ
+        #: (a :class:`~momaslope.control.law.LawGains`).
         self.gains = LawGains(rows=rows, k_p=diagonal_gain(k_p, "k_p", m, positive=True),
                               k_i=diagonal_gain(k_i, "k_i", m, positive=False),
                               lam=diagonal_gain(lam, "lam", m, positive=True),
@@ -238,7 +242,7 @@ class TaskSpaceController:
 
     @staticmethod
     def chi_codes(blocks) -> np.ndarray:
-        """int64 codes of the χ block names (see :data:`~momaslope.control.law.CHI_BLOCKS`)."""
+        """int64 codes of the χ block names (see :data:`~momaslope.control.inputs.CHI_BLOCKS`)."""
         return np.array([CHI_BLOCK_CODES[name] for name in blocks], dtype=np.int64)
 
     @staticmethod
