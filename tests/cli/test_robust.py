@@ -97,6 +97,27 @@ def _running(out: Path) -> bool:
     return any(out.rglob(".momaslope-partial-*/scenario.toml"))
 
 
+def test_a_signal_whose_exception_is_swallowed_still_ends_in_one_line(monkeypatch, capsys):
+    """A SIGINT during Numba's compilation lands in a ctypes callback, which swallows the handler's exception;
+    the compiler then fails with a RuntimeError of its own. The command still exits 130 with one line."""
+    import momaslope.sim.run
+
+    def compile_interrupted():
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass                          # as the ctypes callback does
+        raise RuntimeError("no compiled object yet for <Library 'zeta_rates'>")
+
+    monkeypatch.setattr(momaslope.sim.run, "warm_up", compile_interrupted)
+    assert main(["warm-up"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: interrupted by SIGINT") and "Traceback" not in err
+    monkeypatch.setattr(momaslope.sim.run, "warm_up", lambda: (_ for _ in ()).throw(RuntimeError("a bug")))
+    with pytest.raises(RuntimeError, match="a bug"):   # without a signal, an error is not hidden
+        main(["warm-up"])
+
+
 @pytest.mark.slow
 def test_signals_stop_runs_cleanly_and_keep_the_log(tmp_path):
     cases = {  # name: (command, signal, the folder holding the interrupted run)

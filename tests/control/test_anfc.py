@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from momaslope import SlopeModel
-from momaslope.control.anfc import ANFC, DEFAULT_INPUTS
+from momaslope.control.anfc import ANFC
+from momaslope.control.inputs import DEFAULT_INPUTS
 from momaslope.control.protocol import Controller
 from momaslope.control.error_system import error_system, pose_error
 from momaslope.control.nfs import NeuralFuzzySystem

@@ -9,7 +9,7 @@ import pytest
 
 from momaslope import SlopeModel
 from momaslope.control import design
-from momaslope.control.anfc import DEFAULT_INPUTS
+from momaslope.control.inputs import DEFAULT_INPUTS
 from momaslope.sim.trajectory import TaskTrajectory, paper_trajectory_parameters
 
 

@@ -77,6 +77,8 @@ def test_value_and_gradients_match_reference(shape):
     assert_close(d_w, d_w_ref)
     assert_close(d_c, d_c_ref)
     assert_close(d_s, d_s_ref)
+    np.testing.assert_array_equal(nfs.firing_strengths(chi), d_w)   # the same φ, bit for bit
+    assert_close(nfs.firing_strengths(chi), d_w_ref)
 
 
 @pytest.mark.parametrize("shape", SHAPES)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import types
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import scipy.linalg
 from numba import njit
@@ -321,3 +322,60 @@ def test_plant_step_reusing_the_controllers_kinematics_is_bit_identical(models, 
         expected_pose, expected_jacobian = model.pose_and_jacobian(zeta)
         np.testing.assert_array_equal(pose, expected_pose)
         np.testing.assert_array_equal(jacobian, expected_jacobian)
+
+
+# ------------------------------------------------------------------------------------------ contact
+def _pinocchio_contact_row(slope_model, zeta, qdot, tau, f_ext):
+    qddot = slope_model.forward_dynamics(zeta, qdot, tau, f_ext)
+    state = slope_model.contact_forces(zeta, qdot, qddot, f_ext)
+    return np.array([*state.normal, *state.friction_demand, *state.zmp, state.zmp_margin, state.force_angle])
+
+
+@pytest.mark.parametrize("with_force", [False, True], ids=["no-f_ext", "f_ext"])
+def test_contact_rows_equal_the_pinocchio_contact_forces(models, rng, with_force):
+    """Every column of the kernel twin against model.contact.contact_forces (Pinocchio's RNEA, NumPy's lstsq)
+    at random states; the ZMP margin's and force-angle's branches both occur (inside and outside)."""
+    slope_model, model = models
+    states = [random_state(rng, slope_model) for _ in range(12)]
+    zeta, qdot, tau, f_ext = (np.array(values) for values in zip(*states))
+    if not with_force:
+        f_ext[:] = 0.0
+    f_ext[::3, 3:] = 0.0   # forces without a moment too
+    rows = model.contact_rows(zeta, qdot, tau, f_ext)
+    for index in range(len(states)):
+        expected = _pinocchio_contact_row(slope_model, zeta[index], qdot[index], tau[index], f_ext[index])
+        finite = np.isfinite(expected)
+        np.testing.assert_array_equal(np.isfinite(rows[index]), finite)
+        np.testing.assert_array_equal(rows[index][~finite], expected[~finite])
+        scale = np.abs(expected[:3]).max()  # forces and demands relative to the largest normal force
+        assert_close(rows[index][:3], expected[:3], rtol=1e-9)
+        assert_close(rows[index][3:5][finite[3:5]], expected[3:5][finite[3:5]], rtol=1e-9,
+                     scale=max(1.0, np.abs(expected[3:5][finite[3:5]]).max(initial=0.0)))
+        assert_close(rows[index][5:8][finite[5:8]], expected[5:8][finite[5:8]], rtol=1e-9, scale=1.0)
+        assert_close(rows[index][8], expected[8], rtol=1e-9, scale=max(1.0, scale))
+
+
+def test_contact_rows_at_rest_on_the_slope_carry_the_weight(models):
+    """Standing still with the gravity torques held: the normal forces sum to m·g·cos(slope) and the ZMP is the
+    COM projected along the slope's normal (an independent closed form)."""
+    slope_model, model = models
+    zeta = np.zeros(slope_model.n_zeta)
+    zeta[5:] = 0.3
+    qdot = np.zeros(slope_model.n_q)
+    zeta[:3] = [0.4, -0.2, 0.7]
+    tau = slope_model.null_space(zeta).T @ slope_model.gravity(zeta)
+    row = model.contact_rows(zeta[None], qdot[None], tau[None])[0]
+    mass = model.mass.sum()
+    gravity = np.linalg.norm(model.gravity)
+    assert row[:3].sum() == pytest.approx(mass * gravity * np.cos(np.radians(slope_model.slope_deg)), rel=1e-9)
+    com = pin.centerOfMass(slope_model.pin_model, slope_model.pin_data, zeta)
+    along = com[:2] - com[2] * model.gravity[:2] / model.gravity[2]
+    np.testing.assert_allclose(row[5:7], along, rtol=0, atol=1e-9)
+
+
+def test_contact_rows_check_their_shapes(models):
+    slope_model, model = models
+    n = 2
+    with pytest.raises(ModelError, match="qdot must have shape"):
+        model.contact_rows(np.zeros((n, slope_model.n_zeta)), np.zeros((n + 1, slope_model.n_q)),
+                           np.zeros((n, slope_model.n_q)))

@@ -8,8 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from momaslope.runs.batch import (ERROR, HASH_FILE, TIMING_KEYS, RunTask, is_complete, open_client, run_batch,
-                                      register_warm_up, scenario_hash)
+from momaslope.runs.batch import (ERROR, HASH_FILE, MIN_TASKS_PER_WORKER, TASK_TARGET_S, TIMING_KEYS, RunTask,
+                                  group_tasks, is_complete, open_client, register_warm_up, run_batch, scenario_hash)
+from momaslope.sim.engine import EngineChoice
+from momaslope.sim.resources import estimate_resources
 from momaslope.runs.montecarlo import STATISTICS, aggregate, montecarlo
 from momaslope.sim.scenario import load_scenario
 
@@ -97,6 +99,24 @@ def test_resume_skips_complete_runs_and_reruns_changed_or_unfinished_ones(tmp_pa
     assert not is_complete(tasks[1].folder, scenario_hash(tasks[1].scenario))
 
 
+# --- grouping runs into tasks ---------------------------------------------------------------------------------
+
+def test_short_runs_share_a_task_and_long_runs_have_their_own(tmp_path):
+    short = [RunTask(_paper(f"seed={seed}"), tmp_path / str(seed)) for seed in range(40)]
+    pending = list(range(40))
+    groups = group_tasks(pending, short, workers=2)
+    assert [index for group in groups for index in group] == pending          # every run once, in order
+    cap = -(-40 // (2 * MIN_TASKS_PER_WORKER))
+    assert max(len(group) for group in groups) == cap and len(groups) >= 2 * MIN_TASKS_PER_WORKER
+    predicted = estimate_resources(short[0].scenario, EngineChoice(True, None)).wall_time_s
+    assert predicted * cap < TASK_TARGET_S                                    # so the cap made the groups
+    few = group_tasks(pending, short, workers=2, target_s=2.5 * predicted)    # the target makes them: 3 runs
+    assert {len(group) for group in few[:-1]} == {3}
+    long = [RunTask(load_scenario("paper", overrides=[f"seed={seed}"]), tmp_path / str(seed)) for seed in range(6)]
+    assert estimate_resources(long[0].scenario, EngineChoice(True, None)).wall_time_s > TASK_TARGET_S
+    assert group_tasks(list(range(6)), long, workers=1) == [[index] for index in range(6)]
+
+
 # --- on a local Dask cluster ----------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -119,6 +139,22 @@ def test_same_results_in_process_and_on_two_workers_whatever_the_finishing_order
     assert [outcome.index for outcome in there] == [0, 1, 2, 3]
     for a, b in zip(here, there, strict=True):
         assert a.status == b.status == "completed"
+        assert _measured(a.metrics) == _measured(b.metrics)
+        assert (a.folder / "timeseries.csv").read_bytes() == (b.folder / "timeseries.csv").read_bytes()
+
+
+@pytest.mark.slow
+def test_runs_grouped_into_tasks_equal_the_runs_one_by_one(client, tmp_path):
+    scenarios = [_paper(f"seed={seed}", "disturbances.noise.enabled=true") for seed in range(10)]
+    assert max(len(group) for group in group_tasks(list(range(10)), [RunTask(s, tmp_path) for s in scenarios],
+                                                   workers=2)) == 2
+    here = run_batch([RunTask(s, tmp_path / "here" / f"{i}") for i, s in enumerate(scenarios)])
+    finished = []
+    there = run_batch([RunTask(s, tmp_path / "there" / f"{i}") for i, s in enumerate(scenarios)], client=client,
+                      on_result=lambda outcome: finished.append(outcome.index))
+    assert sorted(finished) == list(range(10)) and [outcome.index for outcome in there] == list(range(10))
+    for a, b in zip(here, there, strict=True):
+        assert a.status == b.status == "completed" and b.folder == tmp_path / "there" / f"{b.index}"
         assert _measured(a.metrics) == _measured(b.metrics)
         assert (a.folder / "timeseries.csv").read_bytes() == (b.folder / "timeseries.csv").read_bytes()
 

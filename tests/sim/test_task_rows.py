@@ -59,3 +59,18 @@ def test_sampling_limit_with_per_row_gains_is_the_fastest_task_damping_rate():
     # one gain of 100 on every row: 2·λ_min(M̄)/100, a hundred times shorter here (the wrist roll)
     scalar = sampling_limit_s(setup.plant, setup.trajectory, 100.0, rows)
     assert scalar < limit / 50
+
+
+def test_controlled_conditions_equal_numpys_cond_of_pinocchios_jacobian():
+    """The stacked, compiled-kinematics cond(J_c) against np.linalg.cond of SlopeModel.jacobian (Pinocchio),
+    one state at a time; a singular block gives inf."""
+    from momaslope.sim.task_rows import controlled_conditions
+    setup = build_run(load_scenario("arm2", overrides=SHORT))
+    zetas = [setup.trajectory.joint_state(t)[0] for t in np.linspace(0.0, 0.2, 7)]
+    rows = setup.task_indices
+    values = controlled_conditions(setup.plant, zetas, rows)
+    expected = [np.linalg.cond(setup.plant.jacobian(zeta)[rows]) for zeta in zetas]
+    np.testing.assert_allclose(values, expected, rtol=1e-9)
+    singular = controlled_conditions(setup.plant, zetas[:1], [0, 1, 2, 5])   # singular at t = 0 (above)
+    assert singular[0] > 1e6
+    assert controlled_conditions(setup.plant, [], rows).shape == (0,)

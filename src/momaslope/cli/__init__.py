@@ -40,7 +40,13 @@ def _one_line(text: str) -> str:
     return "".join(character if character.isprintable() else repr(character)[1:-1] for character in str(text))
 
 
+#: The signals received during this ``main`` (a handler's exception can be swallowed where it lands, e.g. in a
+#: ctypes callback of Numba's compiler, which then fails with an error of its own).
+_RECEIVED: list[int] = []
+
+
 def _raise_interrupt(signum, frame):
+    _RECEIVED.append(signum)
     raise RunInterrupted(signum)
 
 
@@ -71,6 +77,7 @@ def _interrupted(exc: BaseException) -> int:
 def main(argv: Optional[list[str]] = None) -> int:
     """Entry point of the console script; returns the exit status (0 done, 1 a run stopped on a numerical
     failure, 2 bad input, 128 + the signal number when interrupted: 130 SIGINT, 143 SIGTERM)."""
+    _RECEIVED.clear()
     with _signals_and_warnings():
         return _main(argv)
 
@@ -93,6 +100,10 @@ def _main(argv: Optional[list[str]]) -> int:
         return 2
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else 1
+    except Exception:
+        if _RECEIVED:  # the signal's exception was swallowed (e.g. in a compile) and this one followed from it
+            return _interrupted(RunInterrupted(_RECEIVED[0]))
+        raise
     return 0
 
 

@@ -22,7 +22,7 @@ from .law import (COMPENSATION_NFS, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD, SOURCE_CH
 from .nfs import NeuralFuzzySystem
 from .task_space import TaskSpaceController
 
-__all__ = ["ANFC", "DEFAULT_INPUTS", "INPUT_BLOCKS", "effective_rules", "RULES_SIGNAL", "UPDATE_STEP_SIGNAL"]
+__all__ = ["ANFC", "INPUT_BLOCKS", "effective_rules", "RULES_SIGNAL", "UPDATE_STEP_SIGNAL"]
 
 #: The ANFC's smoothness signals: 1/Σφ² of the last NFS evaluation (m,) and ``|Δĝ|`` of the last update (m,).
 RULES_SIGNAL, UPDATE_STEP_SIGNAL = "nfs_effective_rules", "g_hat_step"
@@ -33,8 +33,10 @@ INPUT_BLOCKS = CHI_BLOCKS
 
 def effective_rules(phi: np.ndarray) -> np.ndarray:
     """The effective number of firing rules 1/Σ_j φ_kj² of each output k, from the normalised firing
-    strengths φ (K, N_r) of eq. (10) (Σ_j φ_kj = 1): 1 when one rule fires alone, N_r when all fire equally."""
-    return 1.0 / np.sum(np.square(phi), axis=1)
+    strengths φ (K, N_r) of eq. (10) (Σ_j φ_kj = 1): 1 when one rule fires alone, N_r when all fire equally;
+    ∞ where φ is all zero (an NFS not evaluated yet)."""
+    with np.errstate(divide="ignore"):
+        return 1.0 / np.sum(np.square(phi), axis=1)
 
 
 class ANFC(TaskSpaceController):
@@ -71,7 +73,7 @@ class ANFC(TaskSpaceController):
     measured_force : apply the −JᵀF_ext term of eq. (17) with the ``f_ext`` passed to :meth:`evaluate`
         (default False: F_ext is an unmeasured disturbance, as in the paper's section 4).
     inputs : names of the blocks of χ, in order, from :data:`~momaslope.control.anfc.INPUT_BLOCKS`;
-        default :data:`~momaslope.control.anfc.DEFAULT_INPUTS` = the paper's χ = [ζ, ζ̇, x_d, ẋ_d, ẍ_d]
+        default :data:`~momaslope.control.inputs.DEFAULT_INPUTS` = the paper's χ = [ζ, ζ̇, x_d, ẋ_d, ẍ_d]
         (36 inputs for n = 4). Task-space blocks hold the controlled rows only.
     task_indices : the m = n+2 rows of x = [p_x, p_y, p_z, φ, θ, ψ] that are controlled (default all six,
         which requires n = 4); J is then the square m×(n+2) submatrix.
@@ -192,7 +194,7 @@ class ANFC(TaskSpaceController):
         return work.chi[:self.n_inputs].copy()
 
     def signal_sources(self) -> tuple[tuple[str, int], ...]:
-        """The law's signals, then χ and the NFS's smoothness (1/Σφ², |Δĝ|, recorded by a compiled loop)."""
+        """The law's signals, then χ and the NFS's smoothness (1/Σφ², ``|Δĝ|``, recorded by a compiled loop)."""
         return (*super().signal_sources(), ("chi", SOURCE_CHI), (RULES_SIGNAL, SOURCE_RECORDED),
                 (UPDATE_STEP_SIGNAL, SOURCE_RECORDED))
 

@@ -55,7 +55,7 @@ def reference_g(model, zeta, qdot, velocity, acceleration, rows) -> np.ndarray:
     """g = M̄ẍ_d + V̄ẋ_d + Ḡ (eq. 12 with e = 0) of ``model`` along a reference motion, (N, m).
 
     For a square J_c (m = n + 2) by the compiled task force of computed torque
-    (:func:`~momaslope.model.compiled.task_space_force`, equal to :meth:`~momaslope.model.SlopeModel.task_space`
+    (:func:`~momaslope.model.compiled.task_force.task_space_force`, equal to :meth:`~momaslope.model.SlopeModel.task_space`
     to ~1e-14, tested), which needs no matrices; else (a redundant arm) by eq. (9) generalised in Python.
     """
     rows = np.ascontiguousarray(rows, dtype=np.int64)
@@ -127,7 +127,7 @@ def experience_system(chi_rules: np.ndarray, chi_fit: np.ndarray, g_fit: np.ndar
     nfs = NeuralFuzzySystem(centers, widths, np.zeros((n_task, n_rules)), sigma_floor=sigma_floor)
     if g_fit is None:
         return nfs
-    firing = np.array([nfs.gradients(chi)[0][0] for chi in chi_fit])  # ∂ĝ/∂w: normalised firing strengths
+    firing = np.array([nfs.firing_strengths(chi)[0] for chi in chi_fit])  # ∂ĝ/∂w of eq. (16)
     regular = firing.T @ firing + ridge * np.eye(n_rules)
     nfs.weights = np.linalg.solve(regular, firing.T @ g_fit).T
     return nfs

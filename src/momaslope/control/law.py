@@ -110,8 +110,8 @@ TASK_GAMMA, TASK_X_GAMMA_DOT, TASK_X_GAMMA_DDOT = 0, 1, 2
 PART_COMPENSATION, PART_SWITCHING, PART_PROPORTIONAL, PART_INTEGRAL, PART_FORCE = range(5)
 N_PARTS = 5
 
-#: Where each logged signal of a task-space controller comes from (:meth:`~momaslope.control.task_space.
-#: TaskSpaceController.signal_sources`): the measured x, ẋ, e, ė (6,); γ (m,); ∫γ before the step; τ; the
+#: Where each logged signal of a task-space controller comes from
+#: (:meth:`~momaslope.TaskSpaceController.signal_sources`): the measured x, ẋ, e, ė (6,); γ (m,); ∫γ before the step; τ; the
 #: compensation c; the parts of τ (rows ``PART_*`` of ``LawWorkspace.parts``); χ; and a signal the loop records
 #: itself (the NFS's smoothness). The Python controllers and the compiled loop's rebuilding of the log
 #: (:mod:`momaslope.sim.compiled_loop`) both read this one list.

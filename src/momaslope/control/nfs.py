@@ -317,6 +317,14 @@ class NeuralFuzzySystem:
             raise ValueError("chi must be finite")
         return self._g.copy()
 
+    def firing_strengths(self, chi):
+        """The normalised firing strengths φ_kj(χ) of Eq. (10) (K, N_r): ∂ĝ_k/∂w_kj of Eq. (16), the first
+        output of :meth:`gradients` bit for bit, without the centre and width derivatives."""
+        chi = self._chi(chi)
+        if not _kernels.nfs_value(chi, self._centers, self._inv_widths, self._weights, self._phi, self._g):
+            raise ValueError("chi must be finite")
+        return self._phi.copy()
+
     def gradients(self, chi):
         """Partial derivatives of g_hat_k, Eq. (16) of Liu & Li.
 

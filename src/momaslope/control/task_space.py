@@ -179,7 +179,7 @@ class TaskSpaceController:
         """The logged signals, in order, and where each comes from (``SOURCE_*`` of :mod:`~momaslope.control.law`):
         x, ẋ, e, ė, γ, ∫γ (if the law integrates γ), τ, the compensation and its torque (if any), the switching
         term, the proportional, integral and force terms of eq. (17). The one definition of the signals both
-        :meth:`evaluate` and the compiled loop's rebuilding of the log use."""
+        .evaluate and the compiled loop's rebuilding of the log use."""
         sources = [("x", SOURCE_POSE), ("x_dot", SOURCE_X_DOT), ("e", SOURCE_ERROR), ("e_dot", SOURCE_ERROR_RATE),
                    ("gamma", SOURCE_GAMMA)]
         if self._use_integral:

@@ -70,9 +70,22 @@ class SlopeModel:
         self.pin_model, self.end_effector_frame = build_pinocchio_model(robot, self.slope)
         self.pin_data = self.pin_model.createData()
         self.input_matrix = np.vstack([np.zeros((3, self.n_q)), np.eye(self.n_q)])  # B of eq. (6)
+        self._compiled = None
 
     def __repr__(self) -> str:
         return f"SlopeModel({self.robot.name!r}, slope_deg={self.slope_deg:g}, n={self.n_joints})"
+
+    @property
+    def compiled(self):
+        """This model's chain flattened for the compiled kernels (a
+        :class:`~momaslope.model.compiled.flatten.CompiledModel`), built on first use and kept: every compiled
+        loop and post-processing of one model shares it. Its methods use one scratch workspace (not for
+        concurrent threads); a compiled caller takes ``compiled.params`` and a ``compiled.workspace()`` of its
+        own."""
+        if self._compiled is None:
+            from .compiled import CompiledModel   # Numba only when a compiled path is used
+            self._compiled = CompiledModel.from_model(self)
+        return self._compiled
 
     # ----------------------------------------------------------------------------------- constraints
     def constraint_matrix(self, zeta: np.ndarray) -> np.ndarray:

@@ -1,13 +1,15 @@
 """Batches of independent runs on Dask: each task is one resolved scenario → its run folder → its metrics.
 
 :func:`run_batch` is the one executor behind ``sweep``, ``compare`` and ``montecarlo``. With a
-``distributed.Client`` every run is a separate task (``pure=False``, so two identical scenarios are still two
-runs); without one the runs go one after the other in this process (same code path, no Dask). The outcomes come
+``distributed.Client`` the runs go out as tasks of one or a few consecutive runs each (:func:`group_tasks`:
+very short runs share a task so that the scheduler's cost per task stays small; ``pure=False``, so two
+identical scenarios are still two runs); without one the runs go one after the other in this process (same code path, no Dask). The outcomes come
 back in the order of the tasks whatever order the workers finish them in, and a run that diverges or raises is
 reported in its own :class:`RunOutcome` while the others go on.
 
 Worker processes persist between tasks, so the Numba kernels are compiled (or loaded from the on-disk cache)
-once per worker, by its first run; ``open_client(warm_up=True)`` does it up front with
+once per worker, by its first run, and a worker's build cache (:mod:`momaslope.sim.build_cache`) keeps the
+models and references the runs share; ``open_client(warm_up=True)`` does it up front with
 :func:`momaslope.sim.run.warm_up` on every worker, including workers that join later.
 
 A run folder that holds a complete result carries :data:`HASH_FILE`, the SHA-256 of the resolved scenario's
@@ -31,8 +33,9 @@ from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.result import RunStatus
 from .folders import METRICS
 
-__all__ = ["RunTask", "RunOutcome", "ClusterError", "run_batch", "execute_run", "open_client", "scenario_hash",
-           "is_complete", "HASH_FILE", "ERROR", "TIMING_KEYS", "WarmUpPlugin", "register_warm_up"]
+__all__ = ["RunTask", "RunOutcome", "ClusterError", "run_batch", "execute_run", "execute_runs", "group_tasks",
+           "open_client", "scenario_hash", "is_complete", "HASH_FILE", "ERROR", "TIMING_KEYS", "WarmUpPlugin",
+           "register_warm_up", "TASK_TARGET_S", "MIN_TASKS_PER_WORKER"]
 
 #: File in a run folder holding the SHA-256 of the resolved scenario TOML; written last, it marks a complete run.
 HASH_FILE = "scenario.sha256"
@@ -40,6 +43,16 @@ HASH_FILE = "scenario.sha256"
 ERROR = "error"
 #: Metrics that measure the machine, not the run: they differ between two runs of the same scenario.
 TIMING_KEYS = ("wall_time_s", "real_time_factor", "compile_time_s")
+
+
+#: A Dask task takes runs of a batch until their predicted simulation time
+#: (:func:`~momaslope.sim.resources.estimate_resources`) reaches this many seconds, so that the scheduler's cost
+#: per task (10–15 ms measured on 2 cores, ``benchmarks/results/batch_speedup.json``) stays a small share of a
+#: task even for very short runs. A run predicted to take longer is a task of its own.
+TASK_TARGET_S = 0.5
+#: ... but at least this many tasks per worker where the batch has the runs for it, so that no worker waits long
+#: for the last one.
+MIN_TASKS_PER_WORKER = 4
 
 
 class ClusterError(OSError):
@@ -124,6 +137,41 @@ def execute_run(scenario: Scenario, folder: str | Path, *, figures: bool = False
                       files=[*report.files, folder / HASH_FILE], result=report.result if keep_result else None)
 
 
+def execute_runs(runs: list[tuple[int, RunTask]], *, keep_result: bool = False) -> list[RunOutcome]:
+    """:func:`execute_run` for several ``(index, task)`` one after the other in this process: one Dask task of a
+    batch (:func:`group_tasks`); the runs share the worker's imports, kernels and build cache."""
+    return [execute_run(task.scenario, task.folder, figures=task.figures, keep_result=keep_result, index=index)
+            for index, task in runs]
+
+
+def _predicted_s(task: RunTask) -> float:
+    from ..sim.engine import EngineChoice
+    from ..sim.resources import estimate_resources
+    compiled = task.scenario.integration.engine != "python"
+    try:
+        return estimate_resources(task.scenario, EngineChoice(compiled, None)).wall_time_s
+    except (KeyError, ValueError, ZeroDivisionError):
+        return TASK_TARGET_S   # unknown: a task of its own
+
+
+def group_tasks(pending: list[int], tasks: list[RunTask], workers: int, *,
+                target_s: float = TASK_TARGET_S) -> list[list[int]]:
+    """The indices of ``pending`` in consecutive groups, one Dask task each: a group grows until its runs'
+    predicted time reaches ``target_s`` (s), and holds at most ⌈len(pending) / (workers ·
+    :data:`MIN_TASKS_PER_WORKER`)⌉ runs."""
+    cap = max(1, -(-len(pending) // (max(1, workers) * MIN_TASKS_PER_WORKER)))
+    groups, current, predicted = [], [], 0.0
+    for index in pending:
+        current.append(index)
+        predicted += _predicted_s(tasks[index])
+        if predicted >= target_s or len(current) >= cap:
+            groups.append(current)
+            current, predicted = [], 0.0
+    if current:
+        groups.append(current)
+    return groups
+
+
 def _resumed(task: RunTask, index: int) -> RunOutcome | None:
     if not is_complete(task.folder, scenario_hash(task.scenario)):
         return None
@@ -145,8 +193,9 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
     tasks
         The runs; every scenario already validated.
     client
-        A ``distributed.Client`` (local or remote cluster): one task per run, submitted with ``pure=False``
-        and collected with ``as_completed``. ``None`` runs them one after the other in this process.
+        A ``distributed.Client`` (local or remote cluster): the runs in tasks of one or more consecutive runs
+        (:func:`group_tasks`), submitted with ``pure=False`` and collected with ``as_completed``. ``None`` runs
+        them one after the other in this process.
     resume
         Skip the tasks whose folder holds a complete run of the same resolved scenario (:func:`is_complete`).
     on_result
@@ -184,24 +233,29 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
     elif pending:
         from distributed import as_completed
         batch = uuid.uuid4().hex[:8]
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
         # absolute folders: a worker elsewhere resolves a relative path against its own directory
-        futures = {client.submit(execute_run, tasks[index].scenario, Path(tasks[index].folder).absolute(),
-                                 figures=tasks[index].figures, keep_result=keep_results, index=index,
-                                 pure=False, key=f"momaslope-run-{batch}-{index}"): index for index in pending}
+        absolute = {index: RunTask(tasks[index].scenario, Path(tasks[index].folder).absolute(), tasks[index].figures)
+                    for index in pending}
+        futures = {client.submit(execute_runs, [(index, absolute[index]) for index in group],
+                                 keep_result=keep_results, pure=False, key=f"momaslope-runs-{batch}-{group[0]}"): group
+                   for group in group_tasks(pending, tasks, workers)}
         try:
             for future in as_completed(futures, loop=client.loop):
-                index = futures[future]
+                group = futures[future]
                 try:
-                    outcome = future.result()
+                    finished = future.result()
                 except Exception as exc:  # noqa: BLE001  (a worker died, the task could not be sent back, ...)
-                    outcome = RunOutcome(index=index, folder=tasks[index].folder, status=ERROR, metrics=None,
-                                         failure_cause=f"{type(exc).__name__}: {exc}".strip())
+                    finished = [RunOutcome(index=index, folder=tasks[index].folder, status=ERROR, metrics=None,
+                                           failure_cause=f"{type(exc).__name__}: {exc}".strip()) for index in group]
                 future.release()
-                outcome.folder = tasks[index].folder
-                outcome.files = [tasks[index].folder / path.name for path in outcome.files]
-                outcomes[index] = outcome
-                if on_result is not None:
-                    on_result(outcome)
+                for outcome in finished:
+                    index = outcome.index
+                    outcome.folder = tasks[index].folder
+                    outcome.files = [tasks[index].folder / path.name for path in outcome.files]
+                    outcomes[index] = outcome
+                    if on_result is not None:
+                        on_result(outcome)
         except BaseException:
             client.cancel(list(futures))
             raise

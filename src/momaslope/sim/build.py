@@ -21,6 +21,7 @@ from ..control.registry import CONTROLLERS, PLUGIN, ControllerSetup, build_contr
 from ..errors import ScenarioError
 from ..model import SlopeModel
 from ..robot import RobotDescription, load_robot, scaled_robot, with_payload
+from .build_cache import BUILD_CACHE, key_of, robot_key
 from .disturbances import BandLimitedWhiteNoise, Disturbances, StepForce
 from .reference import SampledReference
 from .engine import EngineChoice, choose_engine
@@ -31,7 +32,7 @@ from .scenario import Scenario
 from .result import IntegrationMethod, SimulationMode, SimulationSettings
 from .trajectory import TaskTrajectory
 
-__all__ = ["RunSetup", "build_run", "nfs_design_inputs", "SamplingWarning"]
+__all__ = ["RunSetup", "SharedParts", "build_run", "nfs_design_inputs", "SamplingWarning"]
 
 
 class SamplingWarning(UserWarning):
@@ -115,10 +116,11 @@ def nfs_design_inputs(scenario: Scenario, plant: SlopeModel, trajectory: TaskTra
 
 
 def _controller(scenario: Scenario, model: SlopeModel, robot: RobotDescription, trajectory: TaskTrajectory,
-                rows: np.ndarray) -> Controller:
+                rows: np.ndarray, design_key: str) -> Controller:
     """The scenario's controller (the registry's, or a plugin's) on ``model``: the plant, or the plant without an
     unknown payload (same kinematics; computed torque and the ANFC's nominal prior use its dynamics), built from
-    one :class:`~momaslope.control.registry.ControllerSetup` of resolved values."""
+    one :class:`~momaslope.control.registry.ControllerSetup` of resolved values. ``design_key``: the build-cache key
+    of the model and the reference the NFS design depends on."""
     options = scenario.controller
     gains = {name: _per_row(value, rows, f"controller.{key}") for name, key, value in (
         ("k_p", "kp", options.kp), ("k_i", "ki", options.ki), ("lam", "lambda", options.lambda_),
@@ -126,7 +128,9 @@ def _controller(scenario: Scenario, model: SlopeModel, robot: RobotDescription, 
     entry = CONTROLLERS[options.name]
     setup = ControllerSetup(plant=model, robot=robot, rows=rows, **gains, measured_force=options.measured_force,
                             task_indices=None if options.task_indices is None else rows, options=options,
-                            nfs=nfs_design_inputs(scenario, model, trajectory, rows) if entry.uses_nfs else None,
+                            nfs=BUILD_CACHE.get("nfs_design", key_of(design_key, options.anfc, rows),
+                                                lambda: nfs_design_inputs(scenario, model, trajectory, rows))
+                            if entry.uses_nfs else None,
                             update_every=scenario.nfs_update_every, reference=trajectory, scenario=scenario)
     if entry.name == PLUGIN:
         return plugin_controller(options.plugin, setup)
@@ -172,6 +176,57 @@ def _with_null_space(scenario: Scenario, controller: Controller, model: SlopeMod
                                reference_joints=lambda t: trajectory.joint_state(min(t, trajectory_end))[:2])
 
 
+@dataclass(frozen=True)
+class SharedParts:
+    """The parts of a build that do not change during a run, each kept in
+    :data:`~momaslope.sim.build_cache.BUILD_CACHE` under the key of what it depends on."""
+
+    robot: RobotDescription          # with the payload
+    plant: SlopeModel
+    controller_model: SlopeModel     # the plant, or the plant without an unknown payload
+    controller_model_key: str
+    trajectory: TaskTrajectory
+    trajectory_key: str
+    rows: np.ndarray
+
+
+def _load_robot(name_or_path: str) -> RobotDescription:
+    try:
+        return load_robot(name_or_path)
+    except ValueError as exc:
+        raise ScenarioError(f"field 'robot': {exc}") from None
+
+
+def _shared_parts(scenario: Scenario) -> SharedParts:
+    """The robot, the plant and controller models, the reference and the controlled rows of ``scenario``, from
+    the build cache where an earlier run of this process made them."""
+    described_key = robot_key(scenario.robot)
+    described = BUILD_CACHE.get("robot", described_key, lambda: _load_robot(scenario.robot))
+    payload = scenario.payload
+    slope = scenario.slope_deg
+    bare_key = key_of(described_key, slope)
+    plant_key = bare_key if payload.mass_kg == 0 else key_of(described_key, slope, payload.mass_kg, payload.com_m)
+    plant = BUILD_CACHE.get("model", plant_key, lambda: SlopeModel(
+        described if payload.mass_kg == 0 else with_payload(described, payload.mass_kg, payload.com_m), slope))
+    controller_model, controller_model_key = plant, plant_key
+    if payload.mass_kg > 0 and not payload.known_to_controllers:  # same kinematics, dynamics without the payload
+        controller_model_key = bare_key
+        controller_model = BUILD_CACHE.get("model", bare_key, lambda: SlopeModel(described, slope))
+    if len(scenario.trajectory.initial_joints_deg) != plant.n_joints:
+        raise ScenarioError(f"field 'trajectory.initial_joints_deg' must hold {plant.n_joints} angles for "
+                            f"robot '{plant.robot.name}', got {len(scenario.trajectory.initial_joints_deg)}")
+    parameters = scenario.trajectory_parameters()
+    trajectory_key = key_of(plant_key, parameters)
+    trajectory = BUILD_CACHE.get("trajectory", trajectory_key,
+                                 lambda: TaskTrajectory.from_parameters(plant, parameters))
+    rows_key = key_of(trajectory_key, scenario.controller.task_indices, scenario.limits.max_jacobian_condition)
+    rows = BUILD_CACHE.get("rows", rows_key, lambda: resolve_task_rows(scenario, plant, trajectory))
+    _check_null_space(scenario, plant)
+    return SharedParts(robot=plant.robot, plant=plant, controller_model=controller_model,
+                       controller_model_key=controller_model_key, trajectory=trajectory,
+                       trajectory_key=trajectory_key, rows=rows)
+
+
 def build_run(scenario: Scenario, *, controller: Controller | None = None) -> RunSetup:
     """Build the plant, reference, controller, disturbances and settings of ``scenario``, and choose its engine.
 
@@ -187,34 +242,21 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
     """
     if scenario.integration.plant == "mujoco":  # before anything is built or written
         require("mujoco", "the MuJoCo plant (integration.plant = \"mujoco\")")
-    try:
-        robot = load_robot(scenario.robot)
-    except ValueError as exc:
-        raise ScenarioError(f"field 'robot': {exc}") from None
-    payload = scenario.payload
-    controller_model = None
-    if payload.mass_kg > 0:
-        described = robot
-        robot = with_payload(robot, payload.mass_kg, payload.com_m)
-        if not payload.known_to_controllers:  # same kinematics, dynamics without the payload
-            controller_model = SlopeModel(described, scenario.slope_deg)
-    plant = SlopeModel(robot, scenario.slope_deg)
-    controller_model = controller_model or plant
+    parts = _shared_parts(scenario)
+    robot, plant, controller_model, trajectory, rows = (parts.robot, parts.plant, parts.controller_model,
+                                                         parts.trajectory, parts.rows)
     n_q = plant.n_q
-    if len(scenario.trajectory.initial_joints_deg) != plant.n_joints:
-        raise ScenarioError(f"field 'trajectory.initial_joints_deg' must hold {plant.n_joints} angles for "
-                            f"robot '{robot.name}', got {len(scenario.trajectory.initial_joints_deg)}")
-    trajectory = TaskTrajectory.from_parameters(plant, scenario.trajectory_parameters())
-    rows = resolve_task_rows(scenario, plant, trajectory)
-    _check_null_space(scenario, plant)
     if scenario.integration.mode == "sampled" and scenario.controller.name != "sliding-mode":
-        limit = sampling_limit_s(plant, trajectory, pick_rows(scenario.controller.kp, rows, "controller.kp"), rows)
+        kp = pick_rows(scenario.controller.kp, rows, "controller.kp")
+        limit = BUILD_CACHE.get("sampling_limit", key_of(parts.trajectory_key, kp, rows),
+                                lambda: sampling_limit_s(plant, trajectory, kp, rows))
         if 0 < limit <= scenario.integration.control_period_s:  # (limit ≤ 0: M̄ not positive in floating point)
             warnings.warn(f"integration.control_period_s = {scenario.integration.control_period_s:g} s is above the "
                           f"sampling limit 2/λ_max(M̄⁻¹K_P) = {limit:.3g} s of controller.kp on this robot along the "
                           f"reference: the sampled loop is likely to diverge", SamplingWarning, stacklevel=2)
     if controller is None:
-        controller = _controller(scenario, controller_model, robot, trajectory, rows)
+        controller = _controller(scenario, controller_model, robot, trajectory, rows,
+                                 key_of(parts.controller_model_key, parts.trajectory_key))
         controller = _with_null_space(scenario, controller, controller_model, trajectory)
     elif not isinstance(controller, Controller):
         raise ScenarioError(f"controller {controller!r} does not follow the Controller protocol (name, reset, "
@@ -258,8 +300,9 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
             raise ScenarioError(f"field 'initial.joint_offset_deg' must hold {plant.n_joints} angles, "
                                 f"got {len(initial.joint_offset_deg)}")
         zeta0[5:] += np.radians(initial.joint_offset_deg)
-    reference = trajectory if integration.reference_step_s == 0 else \
-        SampledReference(trajectory, integration.reference_step_s)
+    step = integration.reference_step_s
+    reference = trajectory if step == 0 else BUILD_CACHE.get(
+        "sampled_reference", key_of(parts.trajectory_key, step), lambda: SampledReference(trajectory, step))
     return RunSetup(scenario=scenario, robot=robot, plant=plant, trajectory=trajectory, reference=reference,
                     controller=controller,
                     disturbances=disturbances, settings=settings, zeta0=zeta0, qdot0=np.zeros(n_q),

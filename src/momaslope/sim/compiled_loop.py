@@ -13,7 +13,7 @@ At the log times it writes into the run's log (at the offsets of its :class:`~mo
 only the time, the plant state, τ, the disturbances, x_d and ẋ_d, and the signals the controller declares as
 recorded (:meth:`~momaslope.control.protocol.CompiledController.compiled_signals`: ∫γ before the step, the
 compensation, the NFS's smoothness); :meth:`CompiledLoopStepper.complete` rebuilds every other column from those
-in compiled code (:func:`_derive`: the kinematics, the errors, cond(J), and the law kernel at the recorded state
+in compiled code (``_derive``: the kinematics, the errors, cond(J), and the law kernel at the recorded state
 for every signal the controller declares in ``signal_sources``), so both loops write the same columns. Tests
 hold it to the Python loop.
 """
@@ -241,13 +241,13 @@ def _steps(params, work, state, plan, begin, end, logged, segments, segment_step
     return logged, STOP_COMPLETED, end
 
 
-# Entries of the ``base`` array of :func:`_derive`: where the derived blocks start in a row.
+# Entries of the ``base`` array of ``_derive``: where the derived blocks start in a row.
 (BASE_TIME, BASE_ZETA, BASE_QDOT, BASE_POSE, BASE_VELOCITY, BASE_ERROR, BASE_ERROR_RATE, BASE_TAU,
  BASE_CONDITION) = range(9)
 
 
 def derive_offsets(layout: LogLayout, sources, signals) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """The arrays :func:`_derive` writes through: ``base`` (the blocks' starts), ``table`` (one row per logged
+    """The arrays ``_derive`` writes through: ``base`` (the blocks' starts), ``table`` (one row per logged
     signal: its ``SOURCE_*``, start, size, from the controller's :meth:`signal_sources`), and the starts of the
     recorded ∫γ and compensation (−1 if not recorded)."""
     base = np.array([layout.slice(block).start for block in (
@@ -341,7 +341,7 @@ class CompiledLoopStepper:
         self.plan, self.settings, self.measures_force = plan, settings, bool(measures_force)
         self.chunk_steps = CHUNK_STEPS
         model = plant.model
-        compiled = CompiledModel.from_model(model)
+        compiled = model.compiled
         self.params, self.work = compiled.params, compiled.workspace()
         self.law = controller.compiled_law()
         m = self.law.gains.rows.size
@@ -385,7 +385,7 @@ class CompiledLoopStepper:
         self._derive_arrays = derive_offsets(layout, self.controller.signal_sources(), self.signals)
         # warm-up: one final-sample evaluation and its log row on copies (compiles the kernels or loads them)
         rows = np.zeros((2, layout.width))
-        _loop(self.params, CompiledModel.from_model(self.plant.model).workspace(), self.state.copy(),
+        _loop(self.params, self.plant.model.compiled.workspace(), self.state.copy(),
               self.kernel_plan._replace(steps=0), 0, 1, 0, *self.arguments, self.integral.copy(), self.g.copy(),
               self.held.copy(), self.g_step.copy(), self.limits, rows, self._offsets)
         self._derive_rows(rows, 0, 1)

@@ -1,10 +1,10 @@
 """Contact forces and tip/slip margins along a run, computed from its logged samples (after each chunk of the loop).
 
 At each logged sample the acceleration is recomputed from the logged state and inputs,
-q̈ = forward_dynamics(ζ, q̇, τ + τ_dist, F_ext) (eq. 7 reduced, by the compiled plant: equal to the Pinocchio
-path to ~1e-10 and ~100× cheaper per sample; the logged τ_dist and F_ext are the values the integrator held
-over the step that starts at the sample), and the slope's contact picture follows from
-:func:`momaslope.model.contact.contact_forces`. The checks of ``[ground]`` are made on these logged samples
+q̈ = forward_dynamics(ζ, q̇, τ + τ_dist, F_ext) (eq. 7 reduced; the logged τ_dist and F_ext are the values the
+integrator held over the step that starts at the sample), and the slope's contact picture follows as
+:func:`momaslope.model.contact.contact_forces` defines it, computed for all samples by its compiled twin
+(:mod:`momaslope.model.compiled.contact`). The checks of ``[ground]`` are made on these logged samples
 only (every ``integration.log_period_s``), not inside the integration loop: a violation shorter than a log
 period can be missed, and ``on_violation = "stop"`` ends the run at the first logged sample with a violation
 (found after the chunk of steps that logged it, :func:`momaslope.sim.loop.run_loop`).
@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import SlopeModel
-from ..model.compiled import CompiledModel
 from ..model.contact import CONTACT_NAMES
 from .log_layout import CONTACT_COLUMNS, CONTACT_DEMAND, CONTACT_NORMAL
 
@@ -28,16 +27,10 @@ def contact_rows(plant: SlopeModel, zeta: np.ndarray, qdot: np.ndarray, tau: np.
 
     ``zeta`` (N, n+5), ``qdot`` (N, n+2) the logged state; ``tau`` (N, n+2) the total actuator torque τ + τ_dist;
     ``force`` (N, 6) F_ext. μ_req is ∞ where a wheel's normal force is ≤ 0; the ZMP is NaN where the total normal
-    force is ≤ 0.
+    force is ≤ 0. All samples in one compiled pass (:mod:`momaslope.model.compiled.contact`, the twin of
+    :func:`momaslope.model.contact.contact_forces`, equal to it to ~1e-10, tested).
     """
-    rows = np.empty((zeta.shape[0], len(CONTACT_COLUMNS)))
-    dynamics = CompiledModel.from_model(plant)  # q̈ as the compiled plant integrated it (Pinocchio's to 1e-10)
-    for index in range(zeta.shape[0]):
-        z, qd, f = (np.ascontiguousarray(values[index]) for values in (zeta, qdot, force))
-        qddot = dynamics.forward_dynamics(z, qd, np.ascontiguousarray(tau[index]), f)
-        state = plant.contact_forces(z, qd, qddot, f)
-        rows[index] = [*state.normal, *state.friction_demand, *state.zmp, state.zmp_margin, state.force_angle]
-    return rows
+    return plant.compiled.contact_rows(zeta, qdot, tau, force)
 
 
 def contact_columns(result, plant: SlopeModel) -> dict[str, np.ndarray]:

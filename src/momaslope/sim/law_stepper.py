@@ -20,7 +20,7 @@ from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD
                            make_law_workspace, model_compensation)
 from ..control.protocol import ControlOutput
 from ..errors import SimulationDiverged
-from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, CompiledModel, pose_and_jacobian
+from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, pose_and_jacobian
 from ..model.constraints import zeta_dot_into
 from ..reference import Reference
 from .disturbances import Disturbances, disturbance_at
@@ -65,7 +65,7 @@ class CompiledLawStepper:
         self._disturbance_arrays = disturbances.compiled_arrays()
         self._tau_dist, self._force_dist = np.zeros(model.n_q), np.zeros(6)
         self._no_force = np.zeros(6)
-        compiled = CompiledModel.from_model(model)
+        compiled = model.compiled
         self.params, self.work = compiled.params, compiled.workspace()
         controller_model = controller.compensation_model()
         compensation = compiled if controller_model is None else controller_model

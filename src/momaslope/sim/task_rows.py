@@ -33,26 +33,30 @@ def _reference_states(trajectory, samples: int = CHECK_SAMPLES) -> list[np.ndarr
     return [trajectory.joint_state(t)[0] for t in np.linspace(0.0, trajectory.duration_s, samples)]
 
 
+def _jacobians(plant, zetas) -> np.ndarray:
+    """J(ζ) (N, 6, n+2) at each ζ of ``zetas``, by the compiled kinematics (Pinocchio's to ~1e-13)."""
+    compiled = plant.compiled
+    return np.array([compiled.pose_and_jacobian(zeta)[1] for zeta in zetas]).reshape(-1, 6, plant.n_q)
+
+
 def controlled_conditions(plant, zetas, rows) -> np.ndarray:
     """cond(J_c) (2-norm) of the ``rows`` of J(ζ) at each ζ of ``zetas``; inf where J_c is singular."""
     rows = np.asarray(rows, dtype=int)
-    values = []
-    for zeta in zetas:
-        block = plant.jacobian(zeta)[rows]
-        with np.errstate(all="ignore"):
-            value = np.linalg.cond(block)
-        values.append(value if np.isfinite(value) else np.inf)
-    return np.asarray(values)
+    blocks = _jacobians(plant, zetas)[:, rows]
+    if blocks.shape[0] == 0:
+        return np.zeros(0)
+    with np.errstate(all="ignore"):
+        values = np.linalg.cond(blocks)
+    return np.where(np.isfinite(values), values, np.inf)
 
 
 def best_task_rows(plant, trajectory) -> tuple[np.ndarray, float]:
     """The n + 2 rows whose worst cond(J_c) along the reference is smallest, and that condition."""
-    zetas = _reference_states(trajectory)
-    jacobians = [plant.jacobian(zeta) for zeta in zetas]
+    jacobians = _jacobians(plant, _reference_states(trajectory))
     best, best_value = None, np.inf
     for rows in itertools.combinations(range(6), plant.n_q):
         with np.errstate(all="ignore"):
-            worst = max(np.linalg.cond(jacobian[list(rows)]) for jacobian in jacobians)
+            worst = float(np.linalg.cond(jacobians[:, list(rows)]).max())
         worst = worst if np.isfinite(worst) else np.inf
         if best is None or worst < best_value:
             best, best_value = rows, worst

@@ -356,8 +356,7 @@ class TaskTrajectory:
         2, 5; equal to the Pinocchio path of :class:`SlopeModel` to ~1e-13, tested in tests/model, and ~100×
         faster per sample: sampling the reference was most of building a run)."""
         if self._kinematics is None:
-            from ..model.compiled import CompiledModel
-            self._kinematics = CompiledModel.from_model(self.model)
+            self._kinematics = self.model.compiled
         pose, jacobian = self._kinematics.pose_and_jacobian(zeta)
         velocity = jacobian @ qdot
         acceleration = jacobian @ qddot + self._kinematics.jacobian_dot_times_qdot(zeta, qdot)

@@ -33,9 +33,9 @@ call.
     placement in its parent's frame (Pinocchio ``jointPlacements``); ``JD_MASS`` m (kg), ``JD_FIRST_MOMENT``
     h = m·c (3, kg·m; c the COM in the joint frame) and ``JD_INERTIA`` (9, kg·m²) the rotational inertia
     about the joint-frame origin, I_c − m[c]×²: the ten parameters of the body's spatial inertia;
-  - ``constants`` (26,) float64 — ``C_GRAVITY`` g in S (3, m/s²), ``C_ROTATION_BASE_SLOPE`` ᴮR_S = Ry(−θs)
+  - ``constants`` (27,) float64 — ``C_GRAVITY`` g in S (3, m/s²), ``C_ROTATION_BASE_SLOPE`` ᴮR_S = Ry(−θs)
     (9), ``C_EE_ROTATION`` (9) and ``C_EE_TRANSLATION`` (3, m): the end-effector frame (DH frame n) in the
-    last joint's frame; ``C_WHEEL_RADIUS`` r_f and ``C_TRACK`` d_m (m).
+    last joint's frame; ``C_WHEEL_RADIUS`` r_f, ``C_TRACK`` d_m and ``C_CASTER_OFFSET`` c (m).
 
 * :class:`~momaslope.model.compiled.layout.Workspace` (scratch; one per thread): ``joints``
   (nj, 78 + nj + nq) per-joint rows (columns ``W_*``: placement in S, ᴼSᵢ, inertia in S, composite inertia,
@@ -46,7 +46,7 @@ call.
 Package layout: :mod:`.layout` (the columns of the arrays below); the Featherstone kernels by idea in
 :mod:`.kinematics` (S(ξ), placements, spatial velocities and accelerations, pose, J, J̇q̇), :mod:`.dynamics`
 (RNEA, CRBA, eq. 7), :mod:`.integration` (RK4 and semi-implicit Euler steps) and :mod:`.task_force`
-(computed torque's eq. 9); :mod:`.flatten` (:class:`~momaslope.model.compiled.flatten.CompiledModel`:
+(computed torque's eq. 9), :mod:`.contact` (the slope's contact forces and margins); :mod:`.flatten` (:class:`~momaslope.model.compiled.flatten.CompiledModel`:
 Pinocchio's chain flattened into those arrays).
 
 Every public kernel takes ``(params, work, ...inputs, out...)``, writes its outputs, returns nothing (a kernel
@@ -68,6 +68,7 @@ passes the two namedtuples as ordinary arguments::
 State of the plant: ``state = [ζ (n+5), q̇ (n+2)]`` (2n + 7,). Units SI, angles in rad.
 """
 
+from .contact import CONTACT_ROW_SIZE, contact_row, contact_rows
 from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
 from .flatten import CompiledModel
 from .integration import METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, plant_step, rk4_step, semi_implicit_euler_step
@@ -79,4 +80,4 @@ from .task_force import task_space_force
 __all__ = ["ModelParams", "Workspace", "CompiledModel", "make_workspace", "JOINT_TYPE_CODES",
            "mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "semi_implicit_euler_step",
            "plant_step", "METHOD_RK4", "METHOD_SEMI_IMPLICIT_EULER", "pose_and_jacobian", "kinematics_at",
-           "jacobian_dot_times_qdot", "task_space_force"]
+           "jacobian_dot_times_qdot", "task_space_force", "contact_row", "contact_rows", "CONTACT_ROW_SIZE"]

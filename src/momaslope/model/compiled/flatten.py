@@ -7,9 +7,10 @@ import numpy as np
 
 from ...errors import ModelError
 from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
+from .contact import CONTACT_ROW_SIZE, contact_rows
 from .integration import rk4_step, semi_implicit_euler_step
 from .kinematics import jacobian_dot_times_qdot, pose_and_jacobian
-from .layout import (C_EE_ROTATION, C_EE_TRANSLATION, C_GRAVITY, C_ROTATION_BASE_SLOPE, C_SIZE, C_TRACK,
+from .layout import (C_CASTER_OFFSET, C_EE_ROTATION, C_EE_TRANSLATION, C_GRAVITY, C_ROTATION_BASE_SLOPE, C_SIZE, C_TRACK,
                      C_WHEEL_RADIUS, EE_SUPPORT, JD_FIRST_MOMENT, JD_INERTIA, JD_MASS, JD_ROTATION, JD_TRANSLATION,
                      JD_WIDTH, JOINT_TYPE, JOINT_TYPE_CODES, PARENT, ModelParams, Workspace, make_workspace)
 
@@ -105,6 +106,7 @@ class CompiledModel:
         constants[C_EE_TRANSLATION:C_EE_TRANSLATION + 3] = frame.placement.translation
         constants[C_WHEEL_RADIUS] = platform.wheel_radius
         constants[C_TRACK] = platform.track
+        constants[C_CASTER_OFFSET] = platform.caster_offset
         params = ModelParams(_readonly(joint_index, np.int64), _readonly(joint_data, np.float64),
                              _readonly(constants, np.float64))
         return cls(params, slope_deg=slope_model.slope_deg, name=slope_model.robot.name)
@@ -226,4 +228,28 @@ class CompiledModel:
         out = np.empty(6)
         jacobian_dot_times_qdot(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"),
                                 self._vector(qdot, self.n_q, "qdot"), out)
+        return out
+
+    def contact_rows(self, zeta, qdot, tau, f_ext=None) -> np.ndarray:
+        """The slope's contact picture at N states, (N, 9): normal forces [left, right, caster] (N), μ_req
+        [left, right], the ZMP (x, y) in S (m), its margin (m) and the force-angle measure (N·m·rad), as
+        :func:`momaslope.model.contact.contact_forces` gives them (:mod:`.contact`).
+
+        ``zeta`` (N, n+5), ``qdot`` (N, n+2), ``tau`` (N, n+2) the total actuator torque (τ + τ_dist, N·m),
+        ``f_ext`` (N, 6) F_ext of eq. (6) or None.
+        """
+        zeta = np.ascontiguousarray(zeta, dtype=float)
+        count = zeta.shape[0] if zeta.ndim == 2 else -1
+        arrays = {"zeta": (zeta, self.n_zeta), "qdot": (qdot, self.n_q), "tau": (tau, self.n_q),
+                  "f_ext": (np.zeros((max(count, 0), 6)) if f_ext is None else f_ext, 6)}
+        checked = {}
+        for name, (value, width) in arrays.items():
+            array = np.ascontiguousarray(value, dtype=float)
+            if array.shape != (count, width):
+                raise ModelError(f"{name} must have shape (N, {width}) with N = len(zeta), got {array.shape}")
+            checked[name] = array
+        out = np.empty((count, CONTACT_ROW_SIZE))
+        scratch = np.empty(2 * self.n_zeta + 40)
+        contact_rows(self.params, self.work, checked["zeta"], checked["qdot"], checked["tau"], checked["f_ext"],
+                     scratch, out)
         return out

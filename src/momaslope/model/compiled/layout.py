@@ -18,7 +18,7 @@ PARENT, JOINT_TYPE, EE_SUPPORT = 0, 1, 2
 JD_ROTATION, JD_TRANSLATION, JD_MASS, JD_FIRST_MOMENT, JD_INERTIA, JD_WIDTH = 0, 9, 12, 13, 16, 25
 # params.constants entries
 C_GRAVITY, C_ROTATION_BASE_SLOPE, C_EE_ROTATION, C_EE_TRANSLATION = 0, 3, 12, 21
-C_WHEEL_RADIUS, C_TRACK, C_SIZE = 24, 25, 26
+C_WHEEL_RADIUS, C_TRACK, C_CASTER_OFFSET, C_SIZE = 24, 25, 26, 27
 # work.joints columns; the last two blocks have nj and nq columns
 W_ROTATION = 0           # ᴼRᵢ (9)
 W_TRANSLATION = 9        # ᴼpᵢ (3)

@@ -1,0 +1,178 @@
+"""What a run costs besides simulating (issue 28): start-up, the phases of a short run, a batch's scaling.
+
+Run: `.venv/bin/python benchmarks/bench_overhead.py [--before SRC] [--repeat N] [--seeds N]`. Writes
+benchmarks/results/overhead.json (read by the docs' performance page). Every number is wall time in seconds on
+this machine, the best (minimum) of ``--repeat`` alternating repetitions, each in a fresh process; with
+``--before SRC`` (the ``src`` folder of another checkout, e.g. a worktree of the commit before a change) the
+same measurements are made with that code, alternating with this checkout's, so both see the same machine.
+
+* ``startup``: ``momaslope --help``, ``momaslope scenarios``, ``momaslope validate paper`` against
+  ``python -c "import numpy, click"`` (the floor any click program on NumPy pays);
+* ``run``: ``momaslope run paper --set duration_s=1.5 --set integration.method="semi-implicit-euler"
+  --no-figures`` — the whole process, and the run's own ``wall_time_s`` (the simulation) from the
+  ``metrics.json`` it wrote; with figures too;
+* ``phases``: in one process, the same run's load, build, simulation, post-processing and files, first and
+  second time (the second reuses the build cache);
+* ``batch``: ``momaslope montecarlo paper --seeds 1..N`` of that run on 1 and on 2 workers, its total time
+  and the sum of its runs' ``wall_time_s`` from ``runs.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import RESULTS, commit, machine  # noqa: E402
+
+HERE = Path(__file__).resolve().parents[1] / "src"
+RUN = ["run", "paper", "--set", "duration_s=1.5", "--set", 'integration.method="semi-implicit-euler"']
+
+
+def _command(src: Path, *args: str) -> list[str]:
+    return [sys.executable, "-c", f"import sys; sys.path.insert(0, {str(src)!r}); "
+            "from momaslope.cli import main; sys.exit(main())", *args]
+
+
+def _timed(command: list[str], env=None) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    return time.perf_counter() - start
+
+
+def _env(src: Path) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(src)
+    return env
+
+
+def startup(src: Path) -> dict:
+    return {"help_s": _timed(_command(src, "--help")), "scenarios_s": _timed(_command(src, "scenarios")),
+            "validate_s": _timed(_command(src, "validate", "paper")),
+            "numpy_click_s": _timed([sys.executable, "-c", "import numpy, click"])}
+
+
+def run(src: Path, figures: bool) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "run"
+        total = _timed(_command(src, *RUN, "--out", str(out), *([] if figures else ["--no-figures"])), _env(src))
+        metrics = json.loads((out / "metrics.json").read_text())
+    return {"process_s": total, "wall_time_s": metrics["wall_time_s"]}
+
+
+PHASES = """
+import json, sys, time
+sys.path.insert(0, {src!r})
+t0 = time.perf_counter()
+from momaslope.sim.scenario import load_scenario
+try:
+    from momaslope.runs import report
+except ImportError:                      # the code before runs/ was a package
+    from momaslope.analysis import report
+t1 = time.perf_counter()
+timers = {{}}
+
+def timed(name, function):
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            timers[name] = time.perf_counter() - start
+    return wrapper
+
+report.build_run = timed("build_s", report.build_run)
+report.run_scenario = timed("simulate_s", report.run_scenario)
+out = {{"imports_s": t1 - t0}}
+for label in ("first", "second"):
+    timers.clear()
+    t = time.perf_counter()
+    scenario = load_scenario("paper", overrides={overrides!r})
+    t_load = time.perf_counter()
+    done = report.run_to_folder(scenario, {folder!r} + "/" + label, figures=False)
+    total = time.perf_counter() - t_load
+    out[label] = {{"load_s": t_load - t, **timers, "wall_time_s": done.metrics["wall_time_s"],
+                  "post_and_files_s": total - timers["build_s"] - timers["simulate_s"], "run_to_folder_s": total}}
+print(json.dumps(out))
+"""
+
+
+def phases(src: Path) -> dict | None:
+    with tempfile.TemporaryDirectory() as folder:
+        code = PHASES.format(src=str(src), overrides=["duration_s=1.5", 'integration.method="semi-implicit-euler"'],
+                             folder=folder)
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(src))
+    if done.returncode != 0:
+        return {"error": done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def batch(src: Path, workers: int, seeds: int) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "mc"
+        total = _timed(_command(src, "montecarlo", "paper", "--seeds", f"1..{seeds}", "--set", "duration_s=1.5",
+                                "--set", 'integration.method="semi-implicit-euler"', "--workers", str(workers),
+                                "--out", str(out)), _env(src))
+        runs = [json.loads(path.read_text()) for path in out.glob("**/metrics.json")]
+    simulated = sum(metrics["wall_time_s"] for metrics in runs)
+    return {"total_s": total, "runs": len(runs), "sum_wall_time_s": simulated,
+            "bound_s": 1.5 * simulated / workers}
+
+
+def _best(samples: list[dict]) -> dict:
+    """Element-wise minimum of the repetitions (nested dicts of numbers)."""
+    first = samples[0]
+    if isinstance(first, dict):
+        return {key: _best([sample[key] for sample in samples if key in sample]) for key in first}
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        return min(samples)
+    return first
+
+
+def measure(sources: dict[str, Path], repeat: int, seeds: int, log) -> dict:
+    """Every measurement for every source, alternating sources within each repetition."""
+    samples = {label: {"startup": [], "run": [], "run_figures": [], "phases": []} for label in sources}
+    steps = (("startup", lambda src: startup(src)), ("run", lambda src: run(src, figures=False)),
+             ("run_figures", lambda src: run(src, figures=True)), ("phases", phases))
+    for index in range(repeat):
+        for name, step in steps:
+            for label, src in sources.items():
+                log(f"repetition {index + 1}/{repeat}: {name} ({label})")
+                samples[label][name].append(step(src))
+    best = {label: {name: _best(values) for name, values in by_name.items()} for label, by_name in samples.items()}
+    for workers in (1, 2):
+        for label, src in sources.items():
+            log(f"montecarlo of {seeds} seeds on {workers} worker(s) ({label})")
+            best[label].setdefault("batch", {})[f"workers_{workers}"] = batch(src, workers, seeds)
+    for label in sources:
+        one, two = best[label]["batch"]["workers_1"], best[label]["batch"]["workers_2"]
+        best[label]["batch"]["speedup_2_workers"] = one["total_s"] / two["total_s"]
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", type=Path, help="src folder of the code to compare against")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=20)
+    args = parser.parse_args()
+    load_start = os.getloadavg()[0]
+    log = lambda text: print(text, file=sys.stderr, flush=True)  # noqa: E731
+    sources = {"after": HERE} | ({} if args.before is None else {"before": args.before.resolve()})
+    report = {"machine": machine(), "commit": commit(), "load_average_start": load_start,
+              "repeat": args.repeat, "seeds": args.seeds, **measure(sources, args.repeat, args.seeds, log)}
+    report["load_average_end"] = os.getloadavg()[0]
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / "overhead.json"
+    path.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
