@@ -1,8 +1,11 @@
 """Figures of a run in the style of the paper's Fig. 4, plus the torques (which the paper omits).
 
-Matplotlib figures made directly (``matplotlib.figure.Figure``, rendered by Agg on save), without pyplot,
-so nothing here selects a backend or keeps global figure state; every function writes one PNG and returns
-its path.
+Matplotlib figures made directly (``matplotlib.figure.Figure`` on its own Agg canvas), without pyplot, so
+nothing here selects a backend or keeps global figure state; every function writes one PNG and returns its
+path. Each figure is laid out once, its legends are placed once (where ``loc="best"`` puts them), and it is
+drawn once (``savefig`` would lay out and draw twice, and search for the best legend place in every pass); a
+long series is drawn from its per-pixel-column extremes (:mod:`momaslope.analysis.decimate`), which
+rasterise like the whole series.
 """
 
 from __future__ import annotations
@@ -11,12 +14,13 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-
-from ..sim.result import Result
 
 from ..model.contact import CONTACT_NAMES
 from ..sim.log_layout import CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
+from ..sim.result import Result
+from .decimate import decimate_path, decimate_series
 
 __all__ = ["FIGURES", "CONTACT_FIGURE", "plot_all", "plot_locus", "plot_contact"]
 
@@ -29,6 +33,50 @@ _POSITION_LABELS = ("$x$", "$y$", "$z$")
 _EULER_LABELS = (r"$\phi$", r"$\theta$", r"$\psi$")
 
 
+_DPI = 120  # of every PNG; the figures are made at it, so the layout is computed once, at the resolution drawn
+
+
+def _figure(width_in: float, height_in: float) -> Figure:
+    """A figure of the given size at 120 dpi under the constrained layout, on its own Agg canvas."""
+    figure = Figure(figsize=(width_in, height_in), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def _buckets(figure: Figure) -> int:
+    """One decimation bucket per pixel column of the whole figure (at least one per column of any axes)."""
+    return int(np.ceil(figure.get_figwidth() * figure.dpi))
+
+
+def _legend(axis, **options):
+    """A legend to be placed where Matplotlib's ``loc="best"`` puts it, worked out once by ``_save``
+    (Matplotlib would redo that search, over every vertex of every line, in each layout pass and the draw)."""
+    return axis.legend(loc="upper right", **options)
+
+
+def _save(figure: Figure, path: Path, best=()) -> Path:
+    """Lay out, place the ``best`` legends, draw and write the figure, each once.
+
+    The constrained layout runs once and is then frozen (``savefig`` lays out and draws twice); each legend
+    of ``best`` is then put, by Matplotlib's own search, where ``loc="best"`` would draw it, and pinned there.
+    """
+    with warnings.catch_warnings():  # very short runs: the layout may not fit; the figure is still written
+        warnings.simplefilter("ignore", UserWarning)
+        try:
+            figure.get_layout_engine().execute(figure)
+        except ValueError:  # a degenerate layout: as Figure.draw does, draw without it
+            pass
+        figure.set_layout_engine("none")
+        renderer = figure.canvas.get_renderer()
+        for legend in best:
+            legend.set_loc("best")
+            corner, anchor = legend.get_window_extent(renderer).p0, legend.get_bbox_to_anchor()
+            if anchor.width > 0 and anchor.height > 0:
+                legend.set_loc(((corner[0] - anchor.x0) / anchor.width, (corner[1] - anchor.y0) / anchor.height))
+        figure.canvas.print_png(path, pil_kwargs={"compress_level": 3})
+    return path
+
+
 def _mark_events(axis, events):
     for time, label in events:
         axis.axvline(time, color="0.5", linestyle=":", linewidth=1.0)
@@ -36,11 +84,17 @@ def _mark_events(axis, events):
                       xytext=(3, -10), textcoords="offset points")
 
 
+def _plot_series(axis, time, series, labels, buckets: int, **style) -> None:
+    """One line per series (rows of ``series``), drawn decimated."""
+    for (x, y), label in zip(decimate_series(time, series, buckets=buckets), labels):
+        axis.plot(x, y, label=label, **style)
+
+
 def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limits=None) -> Path:
-    figure = Figure(figsize=(7.0, 3.6), layout="constrained")
+    figure = _figure(7.0, 3.6)
     axis = figure.subplots()
-    for index, (values, label) in enumerate(zip(series, labels)):
-        line, = axis.plot(time, values, linewidth=1.1, label=label)
+    for index, ((x, y), label) in enumerate(zip(decimate_series(time, series, buckets=_buckets(figure)), labels)):
+        line, = axis.plot(x, y, linewidth=1.1, label=label)
         if limits is not None:
             for sign in (1, -1):
                 axis.axhline(sign * limits[index], color=line.get_color(), linestyle="--", linewidth=0.7, alpha=0.6)
@@ -49,19 +103,17 @@ def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limit
     axis.set_title(title, fontsize=10)
     axis.grid(True, alpha=0.3)
     axis.set_xlim(time[0], time[-1]) if len(time) > 1 else None
-    axis.legend(loc="best", fontsize=8, ncol=min(len(labels), 6))
+    legend = _legend(axis, fontsize=8, ncol=min(len(labels), 6))
     _mark_events(axis, events)
-    with warnings.catch_warnings():  # very short runs: the legend may not fit; the figure is still written
-        warnings.simplefilter("ignore", UserWarning)
-        figure.savefig(path, dpi=120)
-    return path
+    return _save(figure, path, best=[legend])
 
 
 def plot_locus(path: Path, result: Result, *, title: str = "Fig. 4(a): desired and controlled locus") -> Path:
     """3-D locus of the end-effector in frame B: desired (dashed) and controlled (solid), start and end."""
-    desired = result.get("pose_d")[:, :3]
-    actual = result.get("pose")[:, :3]
-    figure = Figure(figsize=(6.4, 5.2), layout="constrained")
+    figure = _figure(6.4, 5.2)
+    buckets = _buckets(figure)
+    desired = decimate_path(result.time, result.get("pose_d")[:, :3], buckets=buckets)
+    actual = decimate_path(result.time, result.get("pose")[:, :3], buckets=buckets)
     axis = figure.add_subplot(projection="3d")
     axis.plot(*desired.T, "--", color="C1", linewidth=1.6, label="desired")
     axis.plot(*actual.T, color="C0", linewidth=1.0, label="controlled")
@@ -72,8 +124,7 @@ def plot_locus(path: Path, result: Result, *, title: str = "Fig. 4(a): desired a
     axis.set_zlabel("$Z_B$ (m)")
     axis.set_title(title, fontsize=10)
     axis.legend(loc="upper left", fontsize=8)
-    figure.savefig(path, dpi=120)
-    return path
+    return _save(figure, path)
 
 
 def plot_all(result: Result, out_dir: Path, *, n_joints: int, torque_limits, title: str = "",
@@ -113,29 +164,29 @@ def plot_all(result: Result, out_dir: Path, *, n_joints: int, torque_limits, tit
 
 def plot_contact(path: Path, result: Result, *, friction: float, title: str = "", events=()) -> Path:
     """Normal forces, μ_req against the ground's μ, and the ZMP margin over time (three panels)."""
-    time = result.time
-    figure = Figure(figsize=(7.0, 7.2), layout="constrained")
+    time, columns = result.time, result.columns
+    figure = _figure(7.0, 7.2)
+    buckets = _buckets(figure)
     axes = figure.subplots(3, 1, sharex=True)
-    for name, column in zip(CONTACT_NAMES, CONTACT_NORMAL):
-        axes[0].plot(time, result.columns[column], linewidth=1.1, label=name)
+    _plot_series(axes[0], time, [columns[column] for column in CONTACT_NORMAL], CONTACT_NAMES, buckets,
+                 linewidth=1.1)
     axes[0].axhline(0.0, color="k", linewidth=0.8)
     axes[0].set_ylabel("normal force (N)")
-    for name, column in zip(CONTACT_NAMES, CONTACT_DEMAND):
-        axes[1].plot(time, result.columns[column], linewidth=1.1, label=f"μ_req {name}")
+    _plot_series(axes[1], time, [columns[column] for column in CONTACT_DEMAND],
+                 [f"μ_req {name}" for name in CONTACT_NAMES], buckets, linewidth=1.1)
     axes[1].axhline(friction, color="C3", linestyle="--", linewidth=1.0, label=f"ground μ = {friction:g}")
     axes[1].set_ylabel("friction demand")
-    axes[2].plot(time, 1e3 * result.columns[CONTACT_ZMP_MARGIN], linewidth=1.1, color="C2", label="ZMP margin")
+    _plot_series(axes[2], time, [1e3 * columns[CONTACT_ZMP_MARGIN]], ["ZMP margin"], buckets, linewidth=1.1,
+                 color="C2")
     axes[2].axhline(0.0, color="k", linewidth=0.8)
     axes[2].set_ylabel("ZMP margin (mm)")
     axes[2].set_xlabel("time (s)")
     axes[0].set_title(f"{title}contact forces and margins (from the logged samples)", fontsize=10)
+    legends = []
     for axis in axes:
         axis.grid(True, alpha=0.3)
-        axis.legend(loc="best", fontsize=8)
+        legends.append(_legend(axis, fontsize=8))
         _mark_events(axis, events)
     if len(time) > 1:
         axes[2].set_xlim(time[0], time[-1])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        figure.savefig(path, dpi=120)
-    return path
+    return _save(figure, path, best=legends)
