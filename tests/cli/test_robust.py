@@ -151,7 +151,8 @@ def test_signals_stop_runs_cleanly_and_keep_the_log(tmp_path):
         assert len(errors) == 1 and f"interrupted by {signal.Signals(number).name}" in errors[0], err
         folder = tmp_path / name / sub
         metrics = json.loads((folder / "metrics.json").read_text())
-        assert metrics["status"] == "interrupted" and metrics["samples"] > 10
+        # the MuJoCo plant steps ~20x slower than the model plant: a few samples are all 6 s of a loaded CI gives
+        assert metrics["status"] == "interrupted" and metrics["samples"] >= 2, (name, metrics["samples"])
         assert 0 < metrics["simulated_s"] < 60
         rows = (folder / "timeseries.csv").read_text().splitlines()
         assert len(rows) == metrics["samples"] + 1  # header + every logged sample, nothing cut short

@@ -141,6 +141,12 @@ def test_compare_and_sweep_run_a_plugin(plugin_scenario, tmp_path):
                  "--no-progress", "--no-figures"]) == 0
     rows = json.loads((tmp_path / "s" / "sweep.json").read_text())["rows"]
     assert [row["status"] for row in rows] == ["completed", "completed"]
+    assert main(["montecarlo", scenario, "--seeds", "1..2", "--controllers", "pid,plugin", "--workers", "0",
+                 "--out", str(tmp_path / "m"), "--no-progress", "--no-figures"]) == 0
+    groups = {group["controller"]: group for group in
+              json.loads((tmp_path / "m" / "montecarlo.json").read_text())["groups"]}
+    assert groups["plugin"]["runs"] == groups["pid"]["runs"] == 2 and groups["plugin"]["failed"] == 0
+    assert groups["plugin"]["rms_position_error_mm_mean"] == groups["pid"]["rms_position_error_mm_mean"]
 
 
 @pytest.mark.parametrize("factory, fragment", [

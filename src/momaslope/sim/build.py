@@ -246,7 +246,9 @@ def build_run(scenario: Scenario, *, controller: Controller | None = None) -> Ru
     robot, plant, controller_model, trajectory, rows = (parts.robot, parts.plant, parts.controller_model,
                                                          parts.trajectory, parts.rows)
     n_q = plant.n_q
-    if scenario.integration.mode == "sampled" and scenario.controller.name != "sliding-mode":
+    if (controller is None and scenario.integration.mode == "sampled"
+            and scenario.controller.name not in ("sliding-mode", PLUGIN)):
+        # the scenario's own gains (a controller given as an object, or a plugin, brings its own)
         kp = pick_rows(scenario.controller.kp, rows, "controller.kp")
         limit = BUILD_CACHE.get("sampling_limit", key_of(parts.trajectory_key, kp, rows),
                                 lambda: sampling_limit_s(plant, trajectory, kp, rows))

@@ -63,17 +63,9 @@ class Plant(Protocol):
         """What this plant adds to ``Result.metadata``."""
 
 
-def _rk4(derivative, state: np.ndarray, dt: float) -> np.ndarray:
-    k1 = derivative(state)
-    k2 = derivative(state + 0.5 * dt * k1)
-    k3 = derivative(state + 0.5 * dt * k2)
-    k4 = derivative(state + dt * k3)
-    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 class ModelPlant:
     """The integrated model of Liu & Li as the plant: forward dynamics of eq. (7) reduced, integrated by RK4 or
-    semi-implicit Euler (:class:`~momaslope.sim.result.IntegrationMethod`). The wheels never slip here; the
+    semi-implicit Euler (:class:`~momaslope.sim.result.IntegrationMethod`) on the compiled plant of the model. The wheels never slip here; the
     contact forces and margins that would keep them so are computed at the logged samples
     (:mod:`~momaslope.sim.contact_log`) and judged against μ = ``friction``."""
 
@@ -101,27 +93,23 @@ class ModelPlant:
         self._state = state
 
     def rate(self, state: np.ndarray, tau: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """d/dt [ζ, q̇] = [S̄(ζ)q̇, q̈] with q̈ the forward dynamics of eq. (7) under τ and F_ext."""
-        model, n_zeta = self.model, self.model.n_zeta
-        zeta, qdot = state[:n_zeta], state[n_zeta:]
-        return np.concatenate([model.zeta_dot(zeta, qdot), model.forward_dynamics(zeta, qdot, tau, force)])
-
-    def _semi_implicit_euler(self, state, tau, force, dt):
-        model, n_zeta = self.model, self.model.n_zeta
-        zeta, qdot = state[:n_zeta], state[n_zeta:]
-        qdot_next = qdot + dt * model.forward_dynamics(zeta, qdot, tau, force)
-        return np.concatenate([zeta + dt * model.zeta_dot(zeta, qdot_next), qdot_next])
+        """d/dt [ζ, q̇] = [S̄(ζ)q̇, q̈] with q̈ the forward dynamics of eq. (7) under τ and F_ext (the compiled
+        plant, :meth:`~momaslope.model.compiled.flatten.CompiledModel.plant_rate`)."""
+        return self.model.compiled.plant_rate(state, tau, force)
 
     def advance(self, tau, t, period, substeps, disturbance_at) -> None:
+        """``substeps`` steps of RK4 or semi-implicit Euler over one control period with τ held, each with the
+        disturbances at its midpoint, by the compiled plant (equal to the Pinocchio path of
+        :class:`~momaslope.model.SlopeModel` to ~1e-10, tested in tests/model/test_compiled.py): a controller
+        of the user's own on this loop pays for itself, not for Python around the plant."""
         dt = period / substeps
+        compiled = self.model.compiled
+        step = (compiled.semi_implicit_euler_step if self.method == IntegrationMethod.SEMI_IMPLICIT_EULER
+                else compiled.rk4_step)
         state = self._state
         for j in range(substeps):
             tau_dist, force = disturbance_at(t + j * dt + 0.5 * dt)
-            tau_total = tau + tau_dist
-            if self.method == IntegrationMethod.SEMI_IMPLICIT_EULER:
-                state = self._semi_implicit_euler(state, tau_total, force, dt)
-            else:
-                state = _rk4(lambda y: self.rate(y, tau_total, force), state, dt)
+            state = step(state, tau + tau_dist, force, dt)
         self._state = state
 
     def record(self, row, layout, t) -> None:

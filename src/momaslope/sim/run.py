@@ -75,15 +75,20 @@ def warm_up() -> float:
     A fresh install compiles on its first run (tens of seconds); afterwards every process loads the cache in
     a fraction of a second. This runs the builtin paper scenario for two control periods on both loops,
     with the ANFC (experience initialisation) and the PID, which reaches every kernel of the model, the law,
-    the NFS, the reference and the disturbances. ``make`` calls it after the install (``momaslope warm-up``).
+    the NFS, the reference and the disturbances; on the MuJoCo plant too where MuJoCo is installed (its loop's
+    kernels). ``make`` calls it after the install (``momaslope warm-up``).
     """
+    import importlib.util
     import time
 
     from .scenario import load_scenario
     start = time.perf_counter()
-    for controller in ("anfc", "pid"):
-        for engine in ("compiled", "python"):
-            scenario = load_scenario("paper", overrides=[f'controller.name="{controller}"', "duration_s=2e-5",
-                                                         f'integration.engine="{engine}"', "controller.anfc.n_rules=8"])
-            run_scenario(scenario)
+    plants = ("model", "mujoco") if importlib.util.find_spec("mujoco") is not None else ("model",)
+    for plant in plants:
+        for controller in ("anfc", "pid"):
+            for engine in ("compiled", "python"):
+                scenario = load_scenario("paper", overrides=[
+                    f'controller.name="{controller}"', "duration_s=2e-5", f'integration.engine="{engine}"',
+                    "controller.anfc.n_rules=8", f'integration.plant="{plant}"'])
+                run_scenario(scenario)
     return time.perf_counter() - start
