@@ -8,7 +8,7 @@ with γ = ė + Λe (eq. 11), J_c the controlled rows of J, s(γ) = sgn(γ) or, w
 clip(γ/Φ, −1, 1), and c = ĝ (ANFC), the model's g (computed torque) or nothing (PID; the sliding mode is
 the same law with K_ε = K_s and K_I = 0). The Python controllers (:mod:`~momaslope.control.task_space`)
 and the compiled loop (:mod:`momaslope.sim.compiled_loop`) call these kernels alike, so the law exists
-once. They are Numba kernels (:func:`momaslope._jit.kernel`: no reference counting, no allocation, no array
+once. They are Numba kernels (``momaslope._jit.kernel``: no reference counting, no allocation, no array
 returned) on float64/int64 arrays that write into caller-owned outputs; callable from Python too (with a few
 µs of dispatch per call).
 """
@@ -23,13 +23,15 @@ from .._jit import kernel
 from ..model.compiled import task_space_force
 from ..model.kinematics import wrap_angle
 from ._nfs_kernels import nfs_adapt, nfs_value
+from .inputs import (BLOCK_QDOT, BLOCK_X, BLOCK_X_D, BLOCK_X_D_DDOT, BLOCK_X_D_DOT, BLOCK_X_DOT, BLOCK_X_GAMMA_DDOT,
+                     BLOCK_X_GAMMA_DOT, BLOCK_ZETA, BLOCK_ZETA_DOT, CHI_BLOCK_CODES, CHI_BLOCKS)
 
 __all__ = ["LawGains", "CompiledLaw", "LawWorkspace", "make_law_workspace", "control_step",
            "COMPENSATION_NONE", "COMPENSATION_GIVEN", "COMPENSATION_NFS", "COMPENSATION_MODEL", "model_compensation", "NFS_HOLD", "NFS_ADAPT", "NFS_EVALUATE",
-           "NFS_HOLD_WITHOUT_CHI", "CHI_BLOCKS", "CHI_BLOCK_CODES", "BLOCK_ZETA", "BLOCK_ZETA_DOT", "BLOCK_QDOT",
-           "BLOCK_X", "BLOCK_X_DOT", "BLOCK_X_D", "BLOCK_X_D_DOT", "BLOCK_X_D_DDOT", "BLOCK_X_GAMMA_DOT",
-           "BLOCK_X_GAMMA_DDOT", "PART_COMPENSATION", "PART_SWITCHING", "PART_PROPORTIONAL", "PART_INTEGRAL",
-           "PART_FORCE", "N_PARTS", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
+           "NFS_HOLD_WITHOUT_CHI", "PART_COMPENSATION", "PART_SWITCHING", "PART_PROPORTIONAL", "PART_INTEGRAL",
+           "PART_FORCE", "N_PARTS", "SOURCE_POSE", "SOURCE_X_DOT", "SOURCE_ERROR", "SOURCE_ERROR_RATE", "SOURCE_GAMMA",
+           "SOURCE_INTEGRAL", "SOURCE_TAU", "SOURCE_COMPENSATION", "SOURCE_PART_COMPENSATION", "SOURCE_PART_SWITCHING",
+           "SOURCE_PART_PROPORTIONAL", "SOURCE_PART_INTEGRAL", "SOURCE_PART_FORCE", "SOURCE_CHI", "SOURCE_RECORDED", "ERRORS_E", "ERRORS_E_DOT", "TASK_GAMMA", "TASK_X_GAMMA_DOT",
            "TASK_X_GAMMA_DDOT", "pose_error_into", "error_system", "chi_size", "assemble_chi", "task_space_torque"]
 
 
@@ -104,18 +106,18 @@ def make_law_workspace(n_q: int, n_task: int, n_inputs: int, *, with_parts: bool
 ERRORS_E, ERRORS_E_DOT = 0, 1
 TASK_GAMMA, TASK_X_GAMMA_DOT, TASK_X_GAMMA_DDOT = 0, 1, 2
 
-#: Blocks that may make up the NFS input χ (section 3 of Liu & Li), and their kernel codes. ζ-space blocks
-#: have n+5 entries (``qdot``: n+2); task-space blocks one entry per controlled row. ``x_gamma_dot`` and
-#: ``x_gamma_ddot`` (ẋ_γ, ẍ_γ of eq. 11) are the arguments of g in eq. (12).
-CHI_BLOCKS = ("zeta", "zeta_dot", "qdot", "x", "x_dot", "x_d", "x_d_dot", "x_d_ddot", "x_gamma_dot",
-              "x_gamma_ddot")
-(BLOCK_ZETA, BLOCK_ZETA_DOT, BLOCK_QDOT, BLOCK_X, BLOCK_X_DOT, BLOCK_X_D, BLOCK_X_D_DOT, BLOCK_X_D_DDOT,
- BLOCK_X_GAMMA_DOT, BLOCK_X_GAMMA_DDOT) = range(len(CHI_BLOCKS))
-CHI_BLOCK_CODES = {name: code for code, name in enumerate(CHI_BLOCKS)}
-
 # Rows of the ``parts`` (N_PARTS, n+2) array of :func:`task_space_torque`: the torque of each term of (17).
 PART_COMPENSATION, PART_SWITCHING, PART_PROPORTIONAL, PART_INTEGRAL, PART_FORCE = range(5)
 N_PARTS = 5
+
+#: Where each logged signal of a task-space controller comes from
+#: (:meth:`~momaslope.TaskSpaceController.signal_sources`): the measured x, ẋ, e, ė (6,); γ (m,); ∫γ before the step; τ; the
+#: compensation c; the parts of τ (rows ``PART_*`` of ``LawWorkspace.parts``); χ; and a signal the loop records
+#: itself (the NFS's smoothness). The Python controllers and the compiled loop's rebuilding of the log
+#: (:mod:`momaslope.sim.compiled_loop`) both read this one list.
+(SOURCE_POSE, SOURCE_X_DOT, SOURCE_ERROR, SOURCE_ERROR_RATE, SOURCE_GAMMA, SOURCE_INTEGRAL, SOURCE_TAU,
+ SOURCE_COMPENSATION, SOURCE_PART_COMPENSATION, SOURCE_PART_SWITCHING, SOURCE_PART_PROPORTIONAL,
+ SOURCE_PART_INTEGRAL, SOURCE_PART_FORCE, SOURCE_CHI, SOURCE_RECORDED) = range(15)
 
 
 @kernel
@@ -152,14 +154,14 @@ def error_system(pose, x_dot, reference, lam, rows, errors, task):
 
 
 def chi_size(blocks, *, n_zeta: int, n_q: int, n_task: int) -> int:
-    """Number of entries N_i of χ made of ``blocks`` (names from :data:`CHI_BLOCKS`)."""
+    """Number of entries N_i of χ made of ``blocks`` (names from :data:`~momaslope.control.inputs.CHI_BLOCKS`)."""
     sizes = {"zeta": n_zeta, "zeta_dot": n_zeta, "qdot": n_q}
     return sum(sizes.get(block, n_task) for block in blocks)
 
 
 @kernel
 def assemble_chi(blocks, zeta, zeta_dot, qdot, pose, x_dot, reference, task, rows, chi):
-    """The NFS input χ: the blocks with codes ``blocks`` (int64, see :data:`CHI_BLOCK_CODES`), in order.
+    """The NFS input χ: the blocks with codes ``blocks`` (int64, see :data:`~momaslope.control.inputs.CHI_BLOCK_CODES`), in order.
 
     zeta, zeta_dot : (n+5,); qdot : (n+2,); pose, x_dot : (6,); reference : (3, 6) x_d, ẋ_d, ẍ_d;
     task : (3, m) from :func:`error_system`; rows : (m,). Writes chi (N_i,).
@@ -321,7 +323,7 @@ def control_step(law, work, zeta, zeta_dot, qdot, pose, jacobian, reference, f_e
 def model_compensation(params, model_work, law, work, zeta, qdot, pose, jacobian, reference, g):
     """Computed torque's c of eq. (17): g = M̄ẍ_γ + V̄ẋ_γ + Ḡ (m,) of eqs. (9), (12) into ``g``, with ẋ_γ, ẍ_γ of
     eq. (11) from the measured x, ẋ = Jq̇ and the reference, and (M̄, V̄, Ḡ) of the controller model
-    ``params`` (a :class:`~momaslope.model.compiled.ModelParams`; ``model_work`` its own workspace).
+    ``params`` (a :class:`~momaslope.model.compiled.layout.ModelParams`; ``model_work`` its own workspace).
 
     The law's rows must make a square J_c (m = n + 2). Writes ẋ, the errors and the task rows of ``work``
     (as :func:`control_step` does again). Returns False if J_c is exactly singular.

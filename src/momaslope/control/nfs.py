@@ -270,7 +270,7 @@ class NeuralFuzzySystem:
         return self.copy()
 
     def snapshot(self):
-        """Return an :class:`NFSSnapshot` of the parameters, for :meth:`restore`."""
+        """Return an :class:`~momaslope.control.nfs.NFSSnapshot` of the parameters, for :meth:`restore`."""
         parameters = self._theta.copy()
         parameters.flags.writeable = False
         return NFSSnapshot(parameters=parameters, shape=self._shape)
@@ -288,7 +288,7 @@ class NeuralFuzzySystem:
 
     def kernel_arrays(self):
         """The internal arrays (centers, widths, inv_widths, weights, phi, g) that the Numba kernels of
-        :mod:`momaslope.control._nfs_kernels` update in place, for compiled callers. Not copies: a caller
+        ``momaslope.control._nfs_kernels`` update in place, for compiled callers. Not copies: a caller
         that writes them must keep ``inv_widths == 1/widths`` and widths >= ``sigma_floor``."""
         return (self._centers, self._widths, self._inv_widths, self._weights, self._phi, self._g)
 
@@ -316,6 +316,14 @@ class NeuralFuzzySystem:
                                   self._phi, self._g):
             raise ValueError("chi must be finite")
         return self._g.copy()
+
+    def firing_strengths(self, chi):
+        """The normalised firing strengths φ_kj(χ) of Eq. (10) (K, N_r): ∂ĝ_k/∂w_kj of Eq. (16), the first
+        output of :meth:`gradients` bit for bit, without the centre and width derivatives."""
+        chi = self._chi(chi)
+        if not _kernels.nfs_value(chi, self._centers, self._inv_widths, self._weights, self._phi, self._g):
+            raise ValueError("chi must be finite")
+        return self._phi.copy()
 
     def gradients(self, chi):
         """Partial derivatives of g_hat_k, Eq. (16) of Liu & Li.

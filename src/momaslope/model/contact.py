@@ -19,7 +19,7 @@ Lateral (along Y_m): the total is −λ₃ (eq. 6); rigid-body statics does not 
 **Assumption:** it is split in proportion to the wheels' normal loads (both wheels then use the same
 fraction of their lateral grip); equally if their sum is not positive.
 
-**Measures.** Friction demand μ_req = |tangential| / N per wheel (∞ when N ≤ 0), with the lateral split above;
+**Measures.** Friction demand μ_req = ‖tangential‖ / N per wheel (∞ when N ≤ 0), with the lateral split above;
 the friction needed, μ_min = min over the splits l_L + l_R = −λ₃ of max_w ‖(λ_w, l_w)‖/N_w: the least μ with
 which both wheels can roll, the split being statically free (μ_min ≤ max μ_req; the two are equal going
 straight, and a turn across the slope, which loads one wheel more, tells them apart); the zero-moment point

@@ -18,8 +18,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .._validation import first_error, read_toml_document
-from ..control.law import CHI_BLOCKS
-from ..control.anfc import DEFAULT_INPUTS
+from ..control.inputs import CHI_BLOCKS, DEFAULT_INPUTS
 from ..errors import ScenarioError
 from ..control.registry import PLUGIN, controller_names
 from .trajectory import TrajectoryParameters, TrajectoryTable
@@ -291,7 +290,7 @@ class Scenario(Table):
 
         Keys are dotted paths (``"integration.plant"``) or top-level names; values are used as they are (a dict
         for a table replaces the keys it names and keeps the others). Text overrides as on the command line
-        (``--set key=value``) go through :func:`apply_overrides` instead.
+        (``--set key=value``) go through :func:`~momaslope.sim.scenario.apply_overrides` instead.
 
         >>> paper.with_({"integration.plant": "mujoco"}, duration_s=2.0)  # doctest: +SKIP
 
