@@ -16,6 +16,7 @@ from momaslope.errors import ScenarioError
 from momaslope.model.kinematics import forward_kinematics
 from momaslope.mujoco import robot_mjcf
 from momaslope.mujoco.robot import MujocoRobot
+from momaslope.runs.crosscheck import CROSSCHECK_KEYS
 from momaslope.sim.run import run_scenario
 from momaslope.sim.scenario import load_scenario
 
@@ -89,17 +90,17 @@ def test_closed_loop_on_mujoco_tracks_like_the_model():
     # the 20 N step acts: the force column is logged and MuJoCo's end-effector moved with it like the model's
     assert mj.columns["f_ext_x"][-1] == 20.0
     # no slip at μ = 2: the contact points creep by far less than a micrometre
-    assert max(mj.columns["slip_distance_L"][-1], mj.columns["slip_distance_R"][-1]) < 1e-3
-    assert np.all(mj.columns["normal_L"] > 0) and np.all(mj.columns["normal_R"] > 0)
+    assert max(mj.columns["slip_distance_L_mm"][-1], mj.columns["slip_distance_R_mm"][-1]) < 1e-3
+    assert np.all(mj.columns["normal_L_n"] > 0) and np.all(mj.columns["normal_R_n"] > 0)
     assert abs(mj.columns["liftoff_mm"]).max() < 0.1
 
 
 def test_low_friction_slips_on_a_straight_climb():
     """μ = 0.5 is below the ~0.9 the start pose on 30° needs (DESIGN.md): the wheels slide downhill."""
     low = _run("mujoco", "duration_s=0.04", "ground.friction=0.5", "disturbances.force.enabled=false")
-    slid = max(low.columns["slip_distance_L"][-1], low.columns["slip_distance_R"][-1])
+    slid = max(low.columns["slip_distance_L_mm"][-1], low.columns["slip_distance_R_mm"][-1])
     assert slid > 0.5  # mm
-    assert np.hypot(low.columns["slip_long_L"], low.columns["slip_lat_L"]).max() > 20.0  # mm/s
+    assert np.hypot(low.columns["slip_long_L_mm_s"], low.columns["slip_lat_L_mm_s"]).max() > 20.0  # mm/s
     assert low.metadata["first_contact_violation"].startswith("sliding")
     assert low.columns["x_m"][-1] < -1e-4  # the platform went downhill (−X_S)
 
@@ -137,15 +138,23 @@ def test_crosscheck_command_writes_both_runs_and_the_contract_keys(tmp_path, cap
     assert main(["crosscheck", "paper", "--out", str(out), "--no-figures", "--set", "duration_s=0.02",
                  "--set", "ground.friction=1.5", *[item for override in SHORT for item in ("--set", override)]]) == 0
     summary = json.loads((out / "crosscheck.json").read_text())
+    assert list(summary) == [key.name for key in CROSSCHECK_KEYS]  # every key declared, in order
     for key in ("rms_path_difference_mm", "max_slip_speed_mm_s"):
         assert math.isfinite(summary[key])
-    assert set(summary["slip_distance_mm"]) == {"L", "R"}
+    assert set(summary["slip_distance_mm"]) == set(summary["slip_ratio"]) == {"L", "R"}
+    for key in ("rms_normal_force_difference_n", "max_normal_force_difference_n"):
+        assert set(summary[key]) == {"L", "R", "C"} and all(math.isfinite(value) for value in summary[key].values())
+    assert set(summary["rms_friction_demand_difference"]) == set(summary["rms_tangential_force_difference_n"]) == {"L", "R"}
+    # standing at μ = 1.5: the same forces sample by sample (the model at MuJoCo's state), no slip on either side
+    assert max(summary["max_normal_force_difference_n"].values()) < 0.5
+    assert summary["no_slip_verdicts"]["agree"] and not summary["no_slip_verdicts"]["mujoco_slides"]
     assert summary["model"]["status"] == summary["mujoco"]["status"] == "completed"
     assert summary["rms_path_difference_mm"] < 0.1
     for plant in ("model", "mujoco"):
         assert (out / plant / "timeseries.csv").exists() and (out / plant / "metrics.json").exists()
     header = (out / "mujoco" / "timeseries.csv").read_text().splitlines()[0].split(",")
-    for column in ("slip_long_L", "slip_lat_R", "normal_C", "friction_L", "liftoff_mm", "tilt_deg"):
+    for column in ("slip_long_L_mm_s", "slip_lat_R_mm_s", "normal_C_n", "friction_L_n", "friction_long_R_n",
+                   "liftoff_mm", "tilt_deg"):
         assert column in header
     assert (out / "crosscheck.csv").exists()
     assert "RMS path difference" in capsys.readouterr().out
@@ -196,3 +205,20 @@ def test_compiled_law_on_mujoco_reproduces_the_python_controller(controller):
     for name, reference in python.items():
         scale = max(np.abs(reference).max(), 1e-3)
         np.testing.assert_allclose(compiled[name], reference, rtol=0, atol=1e-9 * scale, err_msg=name)
+
+
+def test_crosscheck_verdicts_agree_where_the_wheels_must_slide(tmp_path):
+    """μ = 0.5 on the paper's start (it needs ~0.8): the model flags slip at the first sample, MuJoCo slides,
+    and sample by sample the model's friction needed at MuJoCo's state exceeds μ where MuJoCo's wheels are at
+    their friction cones."""
+    from momaslope.runs.crosscheck import crosscheck
+    scenario = load_scenario("paper", overrides=[*SHORT, "duration_s=0.04", "ground.friction=0.5",
+                                                 "disturbances.force.enabled=false"])
+    summary = crosscheck(scenario, tmp_path / "cc", figures=False).summary
+    verdicts = summary["no_slip_verdicts"]
+    assert verdicts["model_predicts_slip"] and verdicts["model_first_slip_s"] == 0.0
+    assert verdicts["mujoco_slides"] and verdicts["agree"]
+    assert verdicts["model_friction_needed_max"] > 0.5
+    samples = verdicts["samples"]
+    assert samples["mujoco_at_cone"] > 0.5 * samples["compared"]
+    assert samples["both"] >= samples["mujoco_at_cone"] - 1  # where MuJoCo slides the model says it must

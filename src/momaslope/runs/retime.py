@@ -41,10 +41,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InfeasibleMotion, RetimeError
-from ..model import SlopeModel
 from ..model.contact import CONTACT_NAMES
 from ..model.path_constraints import PathLimits, contact_measures, forces_at, path_rates, support_heights
-from ..sim.build import plant_robot
+from ..sim.build import plant_model
 from ..sim.scenario import Scenario, as_scenario
 from ..sim.time_scaling import TimeScaling
 from ..sim.trajectory import TrajectoryParameters, WheelJointTrajectory
@@ -226,8 +225,8 @@ def retime(scenario: Scenario | str, *, friction_margin: float | None = 0.1, min
         already needs more friction than the margin leaves).
     """
     scenario = as_scenario(scenario)
-    _, robot = plant_robot(scenario)
-    model = SlopeModel(robot, scenario.slope_deg)
+    model = plant_model(scenario)
+    robot = model.robot
     limits, velocities, max_rate, grid_step_s = _limits(
         scenario, robot, model.n_q, friction_margin=friction_margin, min_normal_force_n=min_normal_force_n,
         min_zmp_margin_m=min_zmp_margin_m, torque_limits=torque_limits, velocity_limits=velocity_limits,

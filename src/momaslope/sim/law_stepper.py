@@ -1,5 +1,9 @@
-"""The compiled law on a plant measured from Python (MuJoCo): the controller's law kernel once per control
-period, the plant stepped by its own library.
+"""The compiled law on a plant measured from Python: the controller's law kernel once per control period, the
+plant stepped by its own library (any :class:`~momaslope.sim.plants.Plant`).
+
+On MuJoCo the engine runs :mod:`.mujoco_loop` instead, which takes this stepper's log samples as they are and
+runs the periods between them in one kernel; this stepper is its reference (the tests hold the two to each
+other bit for bit), and ``benchmarks/bench_mujoco.py`` times both.
 
 What :mod:`.compiled_loop` does on the model plant, for a plant that cannot run inside Numba: each period the
 reference segments, the compiled kinematics and the law kernel run in one dispatch (:func:`law_period`) on
@@ -20,7 +24,7 @@ from ..control.law import (COMPENSATION_MODEL, NFS_ADAPT, NFS_EVALUATE, NFS_HOLD
                            make_law_workspace, model_compensation)
 from ..control.protocol import ControlOutput
 from ..errors import SimulationDiverged
-from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, CompiledModel, pose_and_jacobian
+from ..model.compiled import C_TRACK, C_WHEEL_RADIUS, pose_and_jacobian
 from ..model.constraints import zeta_dot_into
 from ..reference import Reference
 from .disturbances import Disturbances, disturbance_at
@@ -65,7 +69,7 @@ class CompiledLawStepper:
         self._disturbance_arrays = disturbances.compiled_arrays()
         self._tau_dist, self._force_dist = np.zeros(model.n_q), np.zeros(6)
         self._no_force = np.zeros(6)
-        compiled = CompiledModel.from_model(model)
+        compiled = model.compiled
         self.params, self.work = compiled.params, compiled.workspace()
         controller_model = controller.compensation_model()
         compensation = compiled if controller_model is None else controller_model

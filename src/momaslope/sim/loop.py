@@ -1,8 +1,9 @@
 """The one loop skeleton: the step and log plan, failure capture, result assembly and metadata of every run.
 
-Three steppers run a scenario — the Python loop (:mod:`.python_loop`), the compiled loop
-(:mod:`.compiled_loop`) and the compiled law on another plant (:mod:`.law_stepper`) — and each supplies only
-its stepping (:class:`Stepper`); :func:`run_loop` does the rest, the same way for all of them:
+Four steppers run a scenario — the Python loop (:mod:`.python_loop`), the compiled loop
+(:mod:`.compiled_loop`), the compiled MuJoCo loop (:mod:`.mujoco_loop`) and the compiled law on another plant
+(:mod:`.law_stepper`) — and each supplies only its stepping (:class:`Stepper`); :func:`run_loop` does the rest,
+the same way for all of them:
 
 * the plan (:class:`LoopPlan`): control steps k = 0 … N (k = N is the final sample at t = T), a log row every
   ``log_every``-th step, run in chunks of ``Stepper.chunk_steps`` between which Python reports progress and
@@ -144,7 +145,7 @@ def _last_time(log: RunLog) -> float:
 
 
 def interruption(exc: KeyboardInterrupt, t: float) -> SimulationInterrupted:
-    """The :class:`SimulationInterrupted` of a KeyboardInterrupt (SIGINT, or the signal it carries) at ``t``."""
+    """The :class:`~momaslope.errors.SimulationInterrupted` of a KeyboardInterrupt (SIGINT, or the signal it carries) at ``t``."""
     return SimulationInterrupted(t, getattr(exc, "signum", signal.SIGINT))
 
 
@@ -172,7 +173,7 @@ def record_sample(row: np.ndarray, layout: LogLayout, model, t: float, zeta: np.
 
 def check_sample(settings: SimulationSettings, t: float, plant_state: np.ndarray, error: np.ndarray,
                  condition: float | None) -> None:
-    """Raise :class:`SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
+    """Raise :class:`~momaslope.errors.SimulationDiverged` naming the time and cause if the sample shows a numerical failure."""
     if not np.all(np.isfinite(plant_state)):
         raise SimulationDiverged(t, "non-finite state")
     if condition is not None and not condition < settings.max_jacobian_condition:

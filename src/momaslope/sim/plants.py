@@ -63,17 +63,9 @@ class Plant(Protocol):
         """What this plant adds to ``Result.metadata``."""
 
 
-def _rk4(derivative, state: np.ndarray, dt: float) -> np.ndarray:
-    k1 = derivative(state)
-    k2 = derivative(state + 0.5 * dt * k1)
-    k3 = derivative(state + 0.5 * dt * k2)
-    k4 = derivative(state + dt * k3)
-    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 class ModelPlant:
     """The integrated model of Liu & Li as the plant: forward dynamics of eq. (7) reduced, integrated by RK4 or
-    semi-implicit Euler (:class:`~momaslope.sim.result.IntegrationMethod`). The wheels never slip here; the
+    semi-implicit Euler (:class:`~momaslope.sim.result.IntegrationMethod`) on the compiled plant of the model. The wheels never slip here; the
     contact forces and margins that would keep them so are computed at the logged samples
     (:mod:`~momaslope.sim.contact_log`) and judged against μ = ``friction``."""
 
@@ -101,27 +93,23 @@ class ModelPlant:
         self._state = state
 
     def rate(self, state: np.ndarray, tau: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """d/dt [ζ, q̇] = [S̄(ζ)q̇, q̈] with q̈ the forward dynamics of eq. (7) under τ and F_ext."""
-        model, n_zeta = self.model, self.model.n_zeta
-        zeta, qdot = state[:n_zeta], state[n_zeta:]
-        return np.concatenate([model.zeta_dot(zeta, qdot), model.forward_dynamics(zeta, qdot, tau, force)])
-
-    def _semi_implicit_euler(self, state, tau, force, dt):
-        model, n_zeta = self.model, self.model.n_zeta
-        zeta, qdot = state[:n_zeta], state[n_zeta:]
-        qdot_next = qdot + dt * model.forward_dynamics(zeta, qdot, tau, force)
-        return np.concatenate([zeta + dt * model.zeta_dot(zeta, qdot_next), qdot_next])
+        """d/dt [ζ, q̇] = [S̄(ζ)q̇, q̈] with q̈ the forward dynamics of eq. (7) under τ and F_ext (the compiled
+        plant, :meth:`~momaslope.model.compiled.flatten.CompiledModel.plant_rate`)."""
+        return self.model.compiled.plant_rate(state, tau, force)
 
     def advance(self, tau, t, period, substeps, disturbance_at) -> None:
+        """``substeps`` steps of RK4 or semi-implicit Euler over one control period with τ held, each with the
+        disturbances at its midpoint, by the compiled plant (equal to the Pinocchio path of
+        :class:`~momaslope.model.SlopeModel` to ~1e-10, tested in tests/model/test_compiled.py): a controller
+        of the user's own on this loop pays for itself, not for Python around the plant."""
         dt = period / substeps
+        compiled = self.model.compiled
+        step = (compiled.semi_implicit_euler_step if self.method == IntegrationMethod.SEMI_IMPLICIT_EULER
+                else compiled.rk4_step)
         state = self._state
         for j in range(substeps):
             tau_dist, force = disturbance_at(t + j * dt + 0.5 * dt)
-            tau_total = tau + tau_dist
-            if self.method == IntegrationMethod.SEMI_IMPLICIT_EULER:
-                state = self._semi_implicit_euler(state, tau_total, force, dt)
-            else:
-                state = _rk4(lambda y: self.rate(y, tau_total, force), state, dt)
+            state = step(state, tau + tau_dist, force, dt)
         self._state = state
 
     def record(self, row, layout, t) -> None:
@@ -145,20 +133,24 @@ class ModelPlant:
 
 class MujocoPlant:
     """MuJoCo with real contact as the plant (:class:`~momaslope.mujoco.robot.MujocoRobot`): one MuJoCo step per
-    plant step; its contact readings logged at each sample (the ``mujoco`` block); a violation is a lost
-    contact or a sliding wheel (:func:`~momaslope.mujoco.robot.contact_violation`), from t > 0."""
+    plant step; its contact readings logged at each sample (the ``mujoco`` block, read under the inputs of the
+    period the sample starts: the row's τ + τ_dist and F_ext); a violation is a lost contact or a sliding wheel
+    (:func:`~momaslope.mujoco.robot.contact_violation`), from t > 0. ``slip_distance`` (m, per wheel) is the path
+    the wheels' material points at their contacts slid, summed once per control period."""
 
     name = "mujoco"
     log_blocks = {"mujoco": True, "contact": False}
 
-    def __init__(self, model: SlopeModel, *, friction: float, timestep: float, on_violation: str = "report"):
+    def __init__(self, model: SlopeModel, *, friction: float, timestep: float, on_violation: str = "report",
+                 contact_time_constant_s: float | None = None):
         from ..mujoco.robot import MujocoRobot
         if on_violation not in ("report", "stop"):
             raise ValueError(f"on_violation must be 'report' or 'stop', got {on_violation!r}")
         self.model = model
         self.friction = float(friction)
         self.on_violation = on_violation
-        self.robot = MujocoRobot(model.robot, model.slope_deg, friction=friction, timestep=timestep)
+        options = {} if contact_time_constant_s is None else {"contact_time_constant_s": contact_time_constant_s}
+        self.robot = MujocoRobot(model.robot, model.slope_deg, friction=friction, timestep=timestep, **options)
         self.slip_distance = np.zeros(2)
 
     def reset(self, zeta0, qdot0) -> None:
@@ -183,13 +175,16 @@ class MujocoPlant:
 
     def record(self, row, layout, t) -> None:
         from ..mujoco.robot import contact_violation
+        self.robot.forward(row[layout.slice("tau")] + row[layout.slice("tau_dist")], row[layout.slice("f_ext")])
         state = self.robot.contact_state()
         violation = contact_violation(state.normal, state.friction, self.friction) if t > 0 else ""
         values = [value for index in range(len(MUJOCO_WHEELS)) for value in (
             1e3 * float(state.slip_longitudinal[index]), 1e3 * float(state.slip_lateral[index]),
-            1e3 * float(self.slip_distance[index]))]
+            1e3 * float(self.slip_distance[index]))]  # m/s → mm/s, m → mm (MUJOCO_UNITS)
         values += [value for index in range(len(MUJOCO_CONTACTS))
                    for value in (float(state.normal[index]), float(state.friction[index]))]
+        values += [value for index in range(len(MUJOCO_WHEELS))
+                   for value in (float(state.friction_longitudinal[index]), float(state.friction_lateral[index]))]
         values += [1e3 * state.liftoff, math.degrees(state.tilt), *self.robot.end_effector_position(),
                    1.0 if violation else 0.0]
         row[layout.slice("mujoco")] = values

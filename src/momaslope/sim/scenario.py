@@ -18,8 +18,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .._validation import first_error, read_toml_document
-from ..control.law import CHI_BLOCKS
-from ..control.anfc import DEFAULT_INPUTS
+from ..control.inputs import CHI_BLOCKS, DEFAULT_INPUTS
 from ..errors import ScenarioError
 from ..control.registry import PLUGIN, controller_names
 from .trajectory import TrajectoryParameters, TrajectoryTable, timing_duration_problem
@@ -220,6 +219,10 @@ class Ground(Table):
 
     friction: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.8
     on_violation: Literal["report", "stop"] = "report"
+    # MuJoCo plant only: the contacts' solref time constant (s, critically damped). The penetration δ under a load
+    # grows with its square, and the platform advances (r − δ/2) per radian of wheel (docs: guide-mujoco, where the
+    # benchmark's δ per setting is shown); MuJoCo raises a value below two MuJoCo steps to two steps.
+    contact_time_constant_s: Annotated[float, Field(gt=0, le=0.1, allow_inf_nan=False)] = 0.001
 
 
 class MetricsSchema(Table):
@@ -290,7 +293,7 @@ class Scenario(Table):
 
         Keys are dotted paths (``"integration.plant"``) or top-level names; values are used as they are (a dict
         for a table replaces the keys it names and keeps the others). Text overrides as on the command line
-        (``--set key=value``) go through :func:`apply_overrides` instead.
+        (``--set key=value``) go through :func:`~momaslope.sim.scenario.apply_overrides` instead.
 
         >>> paper.with_({"integration.plant": "mujoco"}, duration_s=2.0)  # doctest: +SKIP
 

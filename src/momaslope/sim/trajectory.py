@@ -31,11 +31,14 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from typing import TYPE_CHECKING
+
 from ..reference import Reference
 from .profiles import SmoothProfile
 from .time_scaling import TimeScaling, TimeScalingTable
-from ..model.compiled import CompiledModel
-from ..model.slope_model import SlopeModel
+
+if TYPE_CHECKING:  # the schema part of this module (TrajectoryTable) loads without the model's libraries
+    from ..model.slope_model import SlopeModel
 
 __all__ = ["SmoothProfile", "TrajectoryTable", "TrajectoryParameters", "WheelJointTrajectory", "TaskTrajectory", "TrajectorySamples",
            "paper_trajectory_parameters", "timing_duration_problem"]
@@ -177,7 +180,7 @@ def paper_trajectory_parameters() -> TrajectoryParameters:
     ψ starts at 0; each joint oscillates ±15°–25° at 0.12–0.25 Hz under an envelope that ramps in over
     the first 2 s and out over the last 1.5 s. The end-effector climbs from z = 0.78 m to 1.20 m.
 
-    Its bounds along the run (cond(J), θ away from the Z-Y-Z singularity, |φ|, |ψ|) are checked in
+    Its bounds along the run (cond(J), θ away from the Z-Y-Z singularity, ``|φ|``, ``|ψ|``) are checked in
     ``tests/sim/test_trajectory.py``.
     """
     return TrajectoryParameters(
@@ -445,7 +448,7 @@ class TaskTrajectory:
         2, 5; equal to the Pinocchio path of :class:`SlopeModel` to ~1e-13, tested in tests/model, and ~100×
         faster per sample: sampling the reference was most of building a run)."""
         if self._kinematics is None:
-            self._kinematics = CompiledModel.from_model(self.model)
+            self._kinematics = self.model.compiled
         pose, jacobian = self._kinematics.pose_and_jacobian(zeta)
         velocity = jacobian @ qdot
         acceleration = jacobian @ qddot + self._kinematics.jacobian_dot_times_qdot(zeta, qdot)
