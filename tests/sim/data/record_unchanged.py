@@ -1,6 +1,7 @@
 """Record what an unchanged scenario gives (tests/sim/test_time_scaling.py holds later code to it bit for bit).
 
-Recorded at commit 44c7e1d, before ``[trajectory.time_scaling]`` existed:
+Recorded at commit cf82b93 (main just before ``[trajectory.time_scaling]`` was merged; first at 44c7e1d, re-recorded
+when main's NFS design and contact post-processing changed their round-off):
 ``.venv/bin/python tests/sim/data/record_unchanged.py`` writes ``unchanged.npz`` next to this file:
 the paper scenario's reference sampled every 0.1 s over its 12 s, and the columns of a 0.05 s run of
 ``paper-tipping`` (whose reference moves from t = 0) on the compiled loop.
