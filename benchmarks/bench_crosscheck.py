@@ -110,7 +110,7 @@ def main(parts: list[str]) -> None:
         for name, frictions in cases.items():
             for friction in frictions:
                 rows.append(_row(name, friction))
-                row = rows[-1]
+                row = _display(rows[-1])
                 print(f"{row['label']:28s} model {row['status_model']:9s} {row['verdict_model']:6s} "
                       f"(μ_req max {row['model_friction_demand_max']})  MuJoCo {row['status_mujoco']:9s} "
                       f"{row['verdict_mujoco']:6s} (slip ratio {row['slip_ratio']})  wall {row['wall_time_model_s']:.1f} / "
