@@ -30,7 +30,7 @@ def _speeds(text: str | None, n_q: int):
 @cli.command("retime")
 @click.argument("scenario")
 @click.option("--friction-margin", type=click.FloatRange(0.0, 1.0, max_open=True), default=0.1, show_default=True,
-              help="Share of the ground's μ kept in reserve at each drive wheel: |F_t| <= (1 - F)·μ·N.")
+              help="Share of the ground's μ kept in reserve at each drive wheel: ‖F_t‖ <= (1 - F)·μ·N.")
 @click.option("--min-normal-force", type=click.FloatRange(0.0), default=5.0, show_default=True,
               help="Least normal force on every contact (N).")
 @click.option("--min-zmp-margin", type=click.FloatRange(0.0), default=0.01, show_default=True,

@@ -17,11 +17,11 @@ the wheels' longitudinal forces λ₁, λ₂ and the lateral total −λ₃. :fu
 
 **Limits as rows** (:func:`constraint_rows`), each ``a·s̈ + b·ṡ² + c ≤ 0``:
 
-* torque: |τ_j| ≤ τ_max,j of the robot file (eq. 7 reduced: S̄ᵀ of eq. 6);
+* torque: ‖τ_j‖ ≤ τ_max,j of the robot file (eq. 7 reduced: S̄ᵀ of eq. 6);
 * normal forces: N_i ≥ N_min for the left wheel, the right wheel and the caster;
 * ZMP margin: the centre of pressure is Σ N_i p_i / Σ N_i, so its distance to the edge opposite contact i is
   h_i·N_i/ΣN (h_i the triangle's height over that edge) and margin ≥ d ⇔ d·ΣN − h_i·N_i ≤ 0 for every i (exact);
-* friction cone of each drive wheel, |F_t| ≤ μ′·N_w with μ′ = (1 − margin)·μ. The model gives a wheel the
+* friction cone of each drive wheel, ‖F_t‖ ≤ μ′·N_w with μ′ = (1 − margin)·μ. The model gives a wheel the
   longitudinal force λ_w and the share N_w/S of the lateral total −λ₃ (S = N_L + N_R), so the cone is
   (λ_w/N_w)² + (λ₃/S)² ≤ μ′²: not linear (a ratio of affine functions, squared). It is **linearised
   conservatively**, in one of two ways, each of which implies the true cone:
@@ -31,12 +31,12 @@ the wheels' longitudinal forces λ₁, λ₂ and the lateral total −λ₃. :fu
     with a face normal to the longitudinal axis: rows cos θ_k·λ_w − sin θ_k·λ₃ − cos(π/K)·μ′·N_w ≤ 0,
     θ_k = 2πk/K. It needs nothing about the motion, and gives up 1 − cos(π/K) of μ′N (0.48 % for K = 32) plus what
     the whole lateral force costs over its share;
-  - *split* (``lateral_share=β`` ∈ [0, 1] per point): the grip is split between the two directions, |λ_w| ≤
-    √(1 − β²)·μ′·N_w for each wheel and |λ₃| ≤ β·μ′·S: a box inside the circle for any β, whose corner is on it.
-    With β the lateral demand |λ₃|/(μ′S) of a nearby timing (:func:`~momaslope.runs.retime.retime` refines it
+  - *split* (``lateral_share=β`` ∈ [0, 1] per point): the grip is split between the two directions, ‖λ_w‖ ≤
+    √(1 − β²)·μ′·N_w for each wheel and ‖λ₃‖ ≤ β·μ′·S: a box inside the circle for any β, whose corner is on it.
+    With β the lateral demand ‖λ₃‖/(μ′S) of a nearby timing (:func:`~momaslope.runs.retime.retime` refines it
     from its own previous pass) nothing is given up where the cone binds.
 
-Velocity limits are first-order (|q′_j|·ṡ ≤ v_j): :func:`velocity_bound` gives the bound on ṡ².
+Velocity limits are first-order (‖q′_j‖·ṡ ≤ v_j): :func:`velocity_bound` gives the bound on ṡ².
 """
 
 from __future__ import annotations
@@ -149,7 +149,7 @@ class PathLimits:
 
     Attributes
     ----------
-    friction : μ of the ground; friction_margin : the share of μ kept in reserve, |F_t| ≤ (1 − margin)·μ·N.
+    friction : μ of the ground; friction_margin : the share of μ kept in reserve, ‖F_t‖ ≤ (1 − margin)·μ·N.
     min_normal_force_n : N_min (N) for every contact. min_zmp_margin_m : the ZMP's least distance (m) to the
         support triangle's edges. torque_limits : (n+2,) τ_max (N·m) per actuator [L, R, 1..n].
     """
@@ -232,7 +232,7 @@ def contact_measures(values: dict[str, np.ndarray], heights: np.ndarray) -> dict
 
 
 def velocity_bound(q_s: np.ndarray, velocity_limits: np.ndarray) -> float:
-    """The largest ṡ² with |q′_j|·ṡ ≤ v_j for every coordinate (∞ where the path does not move them)."""
+    """The largest ṡ² with ‖q′_j‖·ṡ ≤ v_j for every coordinate (∞ where the path does not move them)."""
     q_s = np.abs(np.asarray(q_s, dtype=float))
     moving = q_s > 0.0
     if not moving.any():

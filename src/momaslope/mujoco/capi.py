@@ -26,6 +26,7 @@ from .._extras import require
 __all__ = ["MujocoFunctions", "library_path", "functions", "addresses"]
 
 #: The library's file name patterns, per platform (Linux, macOS, Windows).
+#: The file names of MuJoCo's shared library in the ``mujoco`` package, by platform.
 LIBRARY_PATTERNS = ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
 
 

@@ -5,7 +5,7 @@ The kernels take NumPy views onto MuJoCo's ``mjData`` (:class:`MujocoArrays`, ma
 :meth:`momaslope.mujoco.robot.MujocoRobot.compiled`) and the robot's fixed indices (:class:`MujocoIndex`), so
 the same code serves :class:`~momaslope.mujoco.robot.MujocoRobot`'s Python methods and the compiled MuJoCo loop
 (:mod:`momaslope.sim.mujoco_loop`): both steppers measure, push and read MuJoCo alike. They are
-:func:`~momaslope._jit.kernel`\\ s (no allocation, no array returned), importable without MuJoCo.
+``momaslope._jit.kernel`` functions (no allocation, no array returned), importable without MuJoCo.
 
 State-fresh and stale quantities: after ``mj_step`` MuJoCo's ``qpos``/``qvel`` are the new state while the
 derived arrays (``xpos``, ``xmat``, ``cvel``, the contacts) still describe the state the step started from.

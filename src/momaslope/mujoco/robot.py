@@ -214,7 +214,7 @@ class MujocoRobot:
         return self._slip[0].copy(), self._slip[1].copy()
 
     def wheel_slip_speeds(self) -> np.ndarray:
-        """|slip velocity| (m/s) of the two wheels' material points at their contacts, as the last step left the
+        """‖slip velocity‖ (m/s) of the two wheels' material points at their contacts, as the last step left the
         derived quantities (of the state it started from: one state throughout; contact points of MuJoCo's
         sphere–plane rule, :func:`.kernels.wheel_contact_points_into`)."""
         wheel_contact_points_into(self.arrays, self.index, self._points)

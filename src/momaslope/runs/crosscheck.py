@@ -18,12 +18,12 @@ Summary quantities:
   (:func:`momaslope.model.contact.contact_forces`) at *that* state and those inputs — the measured ζ, q̇, τ + τ_dist
   and F_ext, q̈ from eq. (7) — against MuJoCo's (``mj_contactForce``, read under the same inputs): the RMS and
   largest normal-force difference per contact, the RMS difference of the wheels' tangential forces (along and
-  across the heading) and of the friction demands |F_t|/N. The same state on both sides, so these measure the
+  across the heading) and of the friction demands ‖F_t‖/N. The same state on both sides, so these measure the
   contact model (rigid, no slip, the lateral force shared in proportion to the wheels' loads), not two paths
   drifting apart;
 * ``normal_force_n`` — per contact [L, R, C], the mean and minimum of MuJoCo's normal force and of the model's
   along its own run; ``model_friction_demand_max`` — per wheel, the largest μ_req along the model run (the
-  friction the no-slip model needs), ``mujoco_friction_demand_max`` the largest |F_t|/N on MuJoCo;
+  friction the no-slip model needs), ``mujoco_friction_demand_max`` the largest ‖F_t‖/N on MuJoCo;
   ``model_caster_normal_negative_fraction`` — the fraction of the model run in which its caster would have to
   pull on the slope (in reality: lift);
 * ``no_slip_verdicts`` — where no-slip breaks: the model predicts slip when the friction it needs (the least μ
@@ -90,9 +90,9 @@ CROSSCHECK_KEYS = (
     MetricKey("max_normal_force_difference_n", "N", f"largest |difference| of the same, {_PER_CONTACT}"),
     MetricKey("rms_tangential_force_difference_n", "N", f"RMS of the same for the wheels' tangential forces, "
                                                        f"{_PER_WHEEL} of longitudinal and lateral"),
-    MetricKey("rms_friction_demand_difference", "", f"RMS of the model's μ_req minus MuJoCo's |F_t|/N (samples "
+    MetricKey("rms_friction_demand_difference", "", f"RMS of the model's μ_req minus MuJoCo's ‖F_t‖/N (samples "
                                                     f"where both wheels are loaded), {_PER_WHEEL}"),
-    MetricKey("mujoco_friction_demand_max", "", f"largest |F_t|/N on MuJoCo, {_PER_WHEEL}"),
+    MetricKey("mujoco_friction_demand_max", "", f"largest ‖F_t‖/N on MuJoCo, {_PER_WHEEL}"),
     MetricKey("model_friction_demand_max", "", f"largest μ_req along the model run, {_PER_WHEEL}"),
     MetricKey("model_caster_normal_negative_fraction", "", "fraction of the model run with a negative caster normal force"),
     MetricKey("no_slip_verdicts", "", "model_predicts_slip (the friction needed > μ at a sample of the model run), "
@@ -143,7 +143,7 @@ def _rolled_distance_mm(result: Result, radius: float) -> np.ndarray:
 
 
 def _demand(tangential: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """|F_t| / N per wheel, NaN where N ≤ 0."""
+    """‖F_t‖ / N per wheel, NaN where N ≤ 0."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(normal > 0, tangential / np.where(normal > 0, normal, 1.0), np.nan)
 
@@ -364,7 +364,7 @@ def _figure(path: Path, model_result: Result, mujoco_result: Result, series: dic
     axes[1, 1].set(xlabel="time (s)", ylabel="N", title="wheels' tangential forces (along / across the heading)")
     axes[1, 1].legend(fontsize=7, ncol=2)
     for i, wheel in enumerate(MUJOCO_WHEELS):
-        line, = axes[1, 2].plot(time, contact["mujoco_demand"][:, i], label=f"{wheel} MuJoCo |F_t|/N")
+        line, = axes[1, 2].plot(time, contact["mujoco_demand"][:, i], label=f"{wheel} MuJoCo ‖F_t‖/N")
         axes[1, 2].plot(time, contact["model_demand"][:, i], ":", color=line.get_color(), label=f"{wheel} model μ_req")
     axes[1, 2].plot(time, contact["model_needed"], color="0.3", lw=0.8, label="model, friction needed")
     axes[1, 2].axhline(series["friction"], color="k", lw=0.8, label="μ")

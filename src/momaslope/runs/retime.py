@@ -11,7 +11,7 @@ velocity curve of each family of limits (the solver: :mod:`.retime_solver`).
 
 **The problem TOPP-RA solves.** On a grid of s, with x = ṡ² and u = s̈ constant between grid points
 (x_{i+1} = x_i + 2Δ_i u_i), the fastest x subject to rows a_i u + b_i x + c_i ≤ 0 (toppra's interpolation scheme:
-stage i holds them at s_i and at s_{i+1}), ṡ² ≤ (v_j/|q′_j|)² for the velocity limits and ṡ ≤ ``max_rate``.
+stage i holds them at s_i and at s_{i+1}), ṡ² ≤ (v_j/‖q′_j‖)² for the velocity limits and ṡ ≤ ``max_rate``.
 Near a rest the path barely moves (q′ → 0 where the smooth steps start) and nothing but ``max_rate`` bounds ṡ.
 
 **Where the motion stands still** (q′ ≡ 0 between the profiles' knots, e.g. the paper's first 2 s) the timing is
@@ -24,7 +24,7 @@ The table (knots of ṡ and s̈, ṡ² cubic Hermite between them) replaces each
 the grid point (:data:`BLEND`: by default s̈ is piecewise linear through each stage's value at the stage's middle),
 keeping ṡ² exactly TOPP-RA's at the stages' middles. Near a grid point s_i that s̈ lies between the s̈ of the two
 stages next to it, both of which toppra's interpolation scheme holds feasible at s_i with its ṡ², and ṡ² stays within
-Δ·|Δs̈|/4 of it; by the convexity of the limits in (s̈, ṡ²) the timing that runs keeps them up to the grid's
+Δ·‖Δs̈‖/4 of it; by the convexity of the limits in (s̈, ṡ²) the timing that runs keeps them up to the grid's
 resolution.
 ``planned`` in the report measures it at every grid point and half-way between: the worst friction demand, normal
 forces, ZMP margin and torque use a run should see if it tracked the reference exactly.
@@ -75,7 +75,7 @@ class RetimeReport:
 
     ``grid_s`` (N,) TOPP-RA's grid over the whole motion (path time; a standing stretch by its ends), ``rate`` ṡ and
     ``rate_change`` s̈ of the timing that runs there, ``solver_rate`` TOPP-RA's own ṡ (they differ only inside the
-    blends of s̈, :func:`_blended_knots`), ``labels`` the binding limit at each; ``limit_curves`` {family: (N,) the largest ṡ that family allows
+    blends of s̈, ``_blended_knots``), ``labels`` the binding limit at each; ``limit_curves`` {family: (N,) the largest ṡ that family allows
     at each knot (its maximal velocity curve; NaN where the motion stands, inf where it sets no bound)};
     ``controllable`` (N,) the largest ṡ from which the rest of the stretch keeps every limit; ``segments`` the
     stretches (standing or moving) in path and run time; ``planned`` the worst friction demand, normal forces, ZMP
@@ -202,12 +202,12 @@ def retime(scenario: Scenario | str, *, friction_margin: float | None = 0.1, min
     Parameters
     ----------
     scenario : a :class:`~momaslope.sim.scenario.Scenario`, or a builtin name or TOML path.
-    friction_margin : the share of the ground's μ kept in reserve: |F_t| ≤ (1 − margin)·μ·N at each drive wheel;
+    friction_margin : the share of the ground's μ kept in reserve: ‖F_t‖ ≤ (1 − margin)·μ·N at each drive wheel;
         in [0, 1); None: no friction limit.
     min_normal_force_n : every normal force ≥ this (N), ≥ 0; None: none.
     min_zmp_margin_m : the ZMP at least this far inside the support triangle (m), below its inradius; None: none.
     torque_limits : True: the robot file's actuator limits; False: none; or (n+2,) limits (N·m) [L, R, 1..n].
-    velocity_limits : None, or a number or (n+2,) limits (rad/s) on |q̇| [φ̇_L, φ̇_R, q̇_1..q̇_n].
+    velocity_limits : None, or a number or (n+2,) limits (rad/s) on ‖q̇‖ [φ̇_L, φ̇_R, q̇_1..q̇_n].
     max_rate : the largest ṡ anywhere (the motion runs at most this many times faster than written), ≥ 1.
     grid_step_s : TOPP-RA's grid spacing in path time (s).
 

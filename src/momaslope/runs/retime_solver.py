@@ -1,7 +1,7 @@
 """TOPP-RA on one moving stretch of a path, for :func:`momaslope.runs.retime.retime` (toppra: the ``retime`` extra).
 
 The limits at each grid point are the rows of :func:`momaslope.model.path_constraints.constraint_rows`, handed to
-toppra as :class:`toppra.constraint.LinearConstraint` objects (one per family of limits, toppra's interpolation
+toppra as ``toppra.constraint.LinearConstraint`` objects (one per family of limits, toppra's interpolation
 scheme), the velocity limits and the rate bound as bounds on ṡ². A stretch is solved in passes: the first with
 the friction cones as polygons, the next ones with the grip split between the directions by the lateral demand of
 the previous pass (both conservative, :mod:`~momaslope.model.path_constraints`), and with the force step where the
@@ -30,7 +30,7 @@ __all__ = ["RetimeContext", "Stretch", "solve_stretch", "check_standing", "limit
 PATH_RATE, VELOCITY = "path rate (max_rate)", "velocity"
 #: Most passes per stretch (force step placement and the split of the friction cones).
 PASSES = 6
-#: With ``max_rate``, |s̈| ≤ max_rate²/(2·RAMP_S): ṡ may go from 0 to max_rate within this much of the path (s). Near
+#: With ``max_rate``, ‖s̈‖ ≤ max_rate²/(2·RAMP_S): ṡ may go from 0 to max_rate within this much of the path (s). Near
 #: a rest nothing else bounds s̈ (q′ = 0 there), and TOPP-RA's grid would otherwise let ṡ jump and crash there.
 RAMP_S = 0.1
 _ACTIVE = 1e-3  # a row binds where it is within this fraction of its own size of its limit
@@ -194,7 +194,7 @@ def _families(ctx: RetimeContext, forces: list[list[PathForces]], shares) -> dic
 
 
 def _lateral_demand(ctx: RetimeContext, forces, rate, stage_rate_change) -> np.ndarray:
-    """|λ₃|/(μ′·(N_L + N_R)) per grid point of a solved pass (the largest over its force states)."""
+    """‖λ₃‖/(μ′·(N_L + N_R)) per grid point of a solved pass (the largest over its force states)."""
     grip = (1.0 - ctx.limits.friction_margin) * ctx.limits.friction
     demand = np.zeros(rate.size)
     for i, point in enumerate(forces):

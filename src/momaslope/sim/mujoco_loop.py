@@ -3,7 +3,7 @@ controller's compiled law and steps MuJoCo through its C API, without returning 
 
 :class:`~momaslope.sim.law_stepper.CompiledLawStepper` calls the law kernel from Python once per control period
 and steps MuJoCo through the bindings: a Python round trip per 10 µs period, most of the run's time. Here the
-periods between two log samples run in :func:`_periods`: the measurement (:func:`~momaslope.mujoco.kernels.measure_into`),
+periods between two log samples run in ``_periods``: the measurement (:func:`~momaslope.mujoco.kernels.measure_into`),
 the law (:func:`~momaslope.sim.law_stepper.law_period`, with the multirate NFS update), the disturbances
 (:func:`~momaslope.sim.disturbances.disturbance_at`), ``mj_step1`` / τ into ``ctrl`` and F_ext into
 ``xfrc_applied`` / ``mj_step2`` per plant step (:mod:`momaslope.mujoco.capi`), and the slip distance at the
@@ -34,7 +34,7 @@ __all__ = ["CompiledMujocoStepper", "CHUNK_STEPS"]
 #: Control steps per :meth:`CompiledMujocoStepper.advance` call (between calls: progress, interrupts).
 CHUNK_STEPS = 20_000
 
-# How :func:`_periods` ended (first value returned).
+# How ``_periods`` ended (first value returned).
 STOP_COMPLETED = 0        # every period ran
 STOP_NONFINITE_TAU = 1    # the law gave a non-finite torque (or a non-finite NFS input, or a singular J_c)
 

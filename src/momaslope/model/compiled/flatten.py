@@ -233,7 +233,7 @@ class CompiledModel:
     def contact_rows(self, zeta, qdot, tau, f_ext=None) -> np.ndarray:
         """The slope's contact picture at N states, (N, 9): normal forces [left, right, caster] (N), μ_req
         [left, right], the ZMP (x, y) in S (m), its margin (m) and the force-angle measure (N·m·rad), as
-        :func:`momaslope.model.contact.contact_forces` gives them (:mod:`.contact`).
+        :func:`momaslope.model.contact.contact_forces` gives them (:mod:`momaslope.model.compiled.contact`).
 
         ``zeta`` (N, n+5), ``qdot`` (N, n+2), ``tau`` (N, n+2) the total actuator torque (τ + τ_dist, N·m),
         ``f_ext`` (N, 6) F_ext of eq. (6) or None.
