@@ -28,7 +28,6 @@ from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
-from scipy.interpolate import PchipInterpolator
 
 __all__ = ["TimeScalingTable", "TimeScaling", "MAX_PATH_RATE", "MIN_PATH_KNOT_SPACING_S"]
 
@@ -116,6 +115,7 @@ class TimeScaling:
         self.path_end_s = float(self.knots[-1])
         # ṡ² on knot interval k as the cubic Σ_j c[k, j]·(s − s_k)^(3−j): Hermite with slopes 2s̈_k, or PCHIP's.
         if path_rate_change_per_s is None:
+            from scipy.interpolate import PchipInterpolator  # SciPy only when a table is used (start-up)
             self._coefficients = np.ascontiguousarray(PchipInterpolator(self.knots, self.rates**2).c.T)
         else:
             self._coefficients = _hermite(self.knots, self.rates**2, 2.0 * np.asarray(path_rate_change_per_s, float))
