@@ -28,3 +28,14 @@ def model(request, robot):
 @pytest.fixture(scope="session", params=[1, 2, 4, 6], ids=lambda n: f"n{n}")
 def model_any_arm(request):
     return SlopeModel(robot_with_arm(request.param), 30.0)
+
+
+@pytest.fixture(autouse=True)
+def _no_browser_outlives_its_test():
+    """A browser test that fails or times out with Chromiums still running must not leave them to take the CPU
+    from the rest of the suite (tests/viz/chromium.py)."""
+    yield
+    import sys
+    module = sys.modules.get("tests.viz.chromium")
+    if module is not None:
+        module.kill_leftovers()

@@ -8,9 +8,13 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 from pathlib import Path
+
+#: Every Chromium started here and not yet reaped (:func:`kill_leftovers` ends them after each test).
+_RUNNING: list[subprocess.Popen] = []
 
 CONSOLE_ERRORS = ("Uncaught", "ERROR:CONSOLE", "TypeError", "ReferenceError", "SyntaxError")
 
@@ -41,14 +45,37 @@ def start(url: str, *, screenshot: Path | None = None, size=(1000, 700),
     extra = [f"--window-size={size[0]},{size[1]}"]
     extra += [f"--screenshot={screenshot}"] if screenshot is not None else ["--dump-dom"]
     process = subprocess.Popen(_command(url, profile, extra, budget_ms), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, errors="replace")
+                               text=True, errors="replace", start_new_session=True)  # its own group: killed whole
+    _RUNNING.append(process)
     return process, profile
+
+
+def _kill(process: subprocess.Popen) -> None:
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.communicate()
+
+
+def kill_leftovers() -> int:
+    """Kill (with their renderers) the Chromiums a failed or interrupted test left running; how many."""
+    leftovers = [process for process in _RUNNING if process.poll() is None]
+    for process in leftovers:
+        _kill(process)
+    _RUNNING.clear()
+    return len(leftovers)
 
 
 def finish(process: subprocess.Popen, profile: str, timeout: float = 120.0) -> tuple[str, str]:
     """Wait for a started Chromium; return (stdout, stderr)."""
     try:
         out, err = process.communicate(timeout=timeout)
+    except BaseException:
+        # a timeout or an interrupted test must not leave the browser and its renderers running (they would
+        # take the CPU from every later test): kill the whole process group, then reap it
+        _kill(process)
+        raise
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     return out, err
