@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 from .._extras import require
 
-__all__ = ["MujocoFunctions", "library_path", "functions", "addresses"]
+__all__ = ["MujocoFunctions", "LIBRARY_PATTERNS", "library_path", "functions", "addresses"]
 
 #: The library's file name patterns, per platform (Linux, macOS, Windows).
 #: The file names of MuJoCo's shared library in the ``mujoco`` package, by platform.
