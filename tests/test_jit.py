@@ -35,6 +35,8 @@ PROBE = textwrap.dedent("""
 
     for name in ("anfc", "computed-torque"):
         run_scenario(load_scenario("paper", overrides=["duration_s=0.002", f"controller.name={name}"]))
+    # the compiled MuJoCo loop (its periods between log samples, the measurement and the slip kernels)
+    run_scenario(load_scenario("paper", overrides=["duration_s=0.002", 'integration.plant="mujoco"']))
     model = CompiledModel.from_model(SlopeModel(load_robot("pioneer3dx-powercube4"), 20.0))
     zeta, qdot, tau = np.full(model.n_zeta, 0.3), np.full(model.n_q, 0.1), np.ones(model.n_q)
     state = np.r_[zeta, qdot]
