@@ -20,7 +20,8 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs
 
-# Everything but the tests marked slow (compilation in a subprocess, clusters, browsers, signals, long runs).
+# Everything but the tests marked slow (compilation in a subprocess, clusters, browsers, signals, long runs, and the
+# ones tests/slow_tests.txt lists: measured over 1 s); about a minute on 2 cores.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs -m "not slow"
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -39,3 +41,24 @@ def _no_browser_outlives_its_test():
     module = sys.modules.get("tests.viz.chromium")
     if module is not None:
         module.kill_leftovers()
+
+
+SLOW_TESTS = Path(__file__).with_name("slow_tests.txt")
+
+
+@pytest.hookimpl(tryfirst=True)  # before -m and -k deselect: the markers must be on every collected test
+def pytest_collection_modifyitems(config, items):
+    """Mark ``slow`` the tests that tests/slow_tests.txt lists (measured over 1 s): ``make test-fast`` leaves
+    them out, ``make test`` runs them. A listed test of a collected module that no longer exists is an error,
+    so the list follows renames."""
+    listed = {line.strip() for line in SLOW_TESTS.read_text().splitlines()
+              if line.strip() and not line.startswith("#")}
+    found = set()
+    for item in items:
+        if item.nodeid in listed:
+            item.add_marker(pytest.mark.slow)
+            found.add(item.nodeid)
+    collected_files = {item.nodeid.split("::")[0] for item in items}
+    stale = sorted(node for node in listed - found if node.split("::")[0] in collected_files)
+    if stale:
+        raise pytest.UsageError(f"tests/slow_tests.txt lists tests that do not exist: {stale}")

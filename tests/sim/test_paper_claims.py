@@ -15,6 +15,9 @@ def position_error_mm(result):
     return 1e3 * np.linalg.norm(result.get("error")[:, :3], axis=1)
 
 
+pytestmark = pytest.mark.slow  # the paper's claims need its runs (seconds each): not in make test-fast
+
+
 @pytest.fixture(scope="module")
 def runs():
     return {name: run_scenario(load_scenario(scenario, overrides=SHORT + extra))
