@@ -1,0 +1,66 @@
+"""How much a second process gains on this machine: one compute-bound process alone, then two at once.
+
+Run: `.venv/bin/python benchmarks/bench_cpu_scaling.py [--repeats N]`. Writes benchmarks/results/cpu_scaling.json
+(the performance page reads it). A batch on two workers cannot be more than this much faster than on one: on a
+virtual machine whose two CPUs are hyper-threads of one core (or share a quota) the figure is well below 2, and
+the batch speed-up of ``bench_overhead.py`` is bounded by it.
+
+The work is a Numba loop of sines (no memory traffic, no library threads), each process timing itself; the
+best of ``--repeats`` for each case.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import RESULTS, commit, machine  # noqa: E402
+
+WORK = """
+import time
+import numpy as np
+from numba import njit
+
+@njit(cache=True)
+def work(n):
+    total = 0.0
+    for i in range(n):
+        total += np.sin(i * 1e-3)
+    return total
+
+work(10)
+start = time.perf_counter()
+work(150_000_000)
+print(time.perf_counter() - start)
+"""
+
+
+def _processes(count: int) -> list[float]:
+    started = [subprocess.Popen([sys.executable, "-c", WORK], stdout=subprocess.PIPE, text=True)
+               for _ in range(count)]
+    return [float(process.communicate()[0].strip()) for process in started]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    load_start = os.getloadavg()[0]
+    _processes(1)  # compile into the cache
+    alone = min(_processes(1)[0] for _ in range(args.repeats))
+    together = min(max(_processes(2)) for _ in range(args.repeats))
+    report = {"machine": machine(), "commit": commit(), "cpus": os.cpu_count(), "load_average_start": load_start,
+              "load_average_end": os.getloadavg()[0], "repeats": args.repeats, "one_process_s": alone,
+              "two_processes_s": together, "throughput_of_two": 2.0 * alone / together}
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "cpu_scaling.json").write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
