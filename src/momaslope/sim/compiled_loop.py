@@ -137,13 +137,16 @@ def _condition_number(jacobian):
 
 @allocating
 def _loop(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
-          measures_force, model_params, model_work, integral, g, held, g_step, limits, log, offsets):
+          measures_force, model_params, model_work, integral, g, held, g_step, limits, log, offsets, applied):
     """Run control steps ``begin`` ≤ k < ``end`` (k = plan.steps is the final sample), continuing a run whose
     first ``logged`` rows of ``log`` are written; at a log step it writes, at ``offsets`` (:func:`recorded_offsets`)
     in the next row: t, [ζ, q̇], τ, τ_dist, F, x_d, ẋ_d, and if recorded ∫γ (before the step), c, 1/Σφ² of the
     last NFS evaluation and |Δĝ| of the last NFS update (``g_step``, carried between calls).
     ``model_params``, ``model_work``: the controller model of a ``COMPENSATION_MODEL`` law (computed torque;
-    otherwise unused). Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``).
+    otherwise unused). ``applied`` (2, n+2): the torque applied each period is
+    τ = applied[0] ∘ τ_law + applied[1] (N·m; ``[1, 0]`` for a run, a residual or a policy's torque held over
+    the call for :mod:`momaslope.envs`); the log's τ is the applied one.
+    Returns (rows logged, ``STOP_*`` code, step of the stop or ``end``).
 
     Allocates the per-step scratch once per call (of up to :data:`CHUNK_STEPS` steps) and runs the steps in
     :func:`_steps`, a :func:`~momaslope._jit.kernel` like everything it calls per step."""
@@ -153,12 +156,13 @@ def _loop(params, work, state, plan, begin, end, logged, segments, segment_step,
                np.zeros(n_q), np.zeros((3, 6)), np.zeros(m), np.zeros(m))
     return _steps(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law,
                   law_work, measures_force, model_params, model_work, integral, g, held, g_step, limits, log,
-                  offsets, scratch)
+                  offsets, applied, scratch)
 
 
 @kernel
 def _steps(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
-           measures_force, model_params, model_work, integral, g, held, g_step, limits, log, offsets, scratch):
+           measures_force, model_params, model_work, integral, g, held, g_step, limits, log, offsets, applied,
+           scratch):
     """The steps of :func:`_loop`, with its arguments and ``scratch`` = (x, measured F_ext, F_ext now, J, ζ̇,
     τ_dist, τ + τ_dist, reference (3, 6), ∫γ before the step, ĝ before the update)."""
     n_q = law_work.tau.shape[0]
@@ -197,6 +201,8 @@ def _steps(params, work, state, plan, begin, end, logged, segments, segment_step
                           integral, g, nfs_mode, plan.period * plan.update_every, 0.0 if final else plan.period)
         if not ok or not _finite(tau):
             return logged, STOP_NONFINITE_TAU, k
+        for i in range(n_q):
+            tau[i] = applied[0, i] * tau[i] + applied[1, i]
         if nfs_mode == NFS_ADAPT and plan.first_call + k > 0:
             for i in range(m):
                 g_step[i] = abs(g[i] - g_before[i])
@@ -365,6 +371,9 @@ class CompiledLoopStepper:
         self._offsets = None
         self._derive_arrays = None
         self._derive_work = make_law_workspace(model.n_q, m, self.law.nfs_centers.shape[2], with_parts=True)
+        #: τ applied = applied[0] ∘ τ_law + applied[1] (N·m), read at every call of :meth:`advance`: ``[1, 0]``
+        #: for a run; :class:`momaslope.envs.SlopeTrackingEnv` writes its action here between env steps.
+        self.applied = np.vstack([np.ones(model.n_q), np.zeros(model.n_q)])
 
     def _measured_force(self, t):
         return self.disturbances.force(t) if self.measures_force else None
@@ -387,7 +396,7 @@ class CompiledLoopStepper:
         rows = np.zeros((2, layout.width))
         _loop(self.params, self.plant.model.compiled.workspace(), self.state.copy(),
               self.kernel_plan._replace(steps=0), 0, 1, 0, *self.arguments, self.integral.copy(), self.g.copy(),
-              self.held.copy(), self.g_step.copy(), self.limits, rows, self._offsets)
+              self.held.copy(), self.g_step.copy(), self.limits, rows, self._offsets, self.applied)
         self._derive_rows(rows, 0, 1)
         return signals, _time.perf_counter() - start
 
@@ -399,7 +408,7 @@ class CompiledLoopStepper:
     def advance(self, begin: int, end: int, log: RunLog) -> None:
         logged, code, stop_step = _loop(self.params, self.work, self.state, self.kernel_plan, begin, end, log.count,
                                         *self.arguments, self.integral, self.g, self.held, self.g_step, self.limits,
-                                        log.data, self._offsets)
+                                        log.data, self._offsets, self.applied)
         log.count = logged
         self._done = stop_step if code != STOP_COMPLETED else min(end, self.plan.steps)
         self.plant.set_state(self.state)

@@ -34,7 +34,7 @@ from ..reference import Reference
 from .log_layout import LogLayout, RunLog
 from .result import Result, RunStatus, SimulationSettings
 
-__all__ = ["LoopPlan", "Stepper", "run_loop", "record_sample", "check_sample", "quick_check", "interruption"]
+__all__ = ["LoopPlan", "Stepper", "run_loop", "LoopRun", "record_sample", "check_sample", "quick_check", "interruption"]
 
 
 @dataclass(frozen=True)
@@ -97,47 +97,105 @@ def run_loop(stepper: Stepper, plant, plan: LoopPlan, settings: SimulationSettin
     ``plant`` (a :class:`~momaslope.sim.plants.Plant`) gives the log's plant blocks, the contact picture at
     the logged samples (:meth:`~momaslope.sim.plants.Plant.contact`) and the run's metadata.
     ``stop_on_violation``: a contact violation ends the run (``[ground] on_violation = "stop"``).
+    The whole run in one go: :class:`LoopRun` advanced to the end (the Gymnasium environment advances the same
+    object one env step at a time).
     """
-    signals, compile_time = stepper.prepare()
-    layout = LogLayout(plant.model.n_joints, signals=signals, **plant.log_blocks)
-    log = RunLog(layout, plan.log_capacity)
-    status, failure, checked, violation = RunStatus.COMPLETED, None, 0, None
-    start = _time.perf_counter()
-    try:
-        for begin in range(0, plan.steps + 1, stepper.chunk_steps):  # steps + 1: the final sample is step N
-            end = min(begin + stepper.chunk_steps, plan.steps + 1)
-            stepper.advance(begin, end, log)
-            if stop_on_violation:
-                violation = plant.contact(log, checked)
-                checked = log.count
-                if violation is not None:
-                    break
-            if progress is not None and end <= plan.steps:
-                progress(end * plan.period)
-    except SimulationDiverged as exc:
-        status, failure = RunStatus.DIVERGED, exc
-    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
-        status, failure = RunStatus.DIVERGED, SimulationDiverged(_last_time(log), f"{type(exc).__name__}: {exc}")
-    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM through the CLI's handler: keep the log so far
-        if log.count == 0:
-            stepper.finish(False)
-            raise  # nothing logged yet: nothing to keep
-        status, failure = RunStatus.INTERRUPTED, interruption(exc, _last_time(log))
-    wall = _time.perf_counter() - start
-    stepper.finish(status == RunStatus.COMPLETED)
-    stepper.complete(log)
-    if violation is None:
-        violation = plant.contact(log, checked)  # the rows not checked yet (all of them in "report" mode)
-    if stop_on_violation and violation is not None:  # the first violation, before any later failure
-        index, cause = violation
-        log.truncate(index + 1)
-        status, failure = RunStatus.STOPPED, SimulationDiverged(_last_time(log), cause)
-    if progress is not None:
-        progress(settings.duration_s if failure is None else failure.time_s)
-    columns = log.columns()
-    simulated = failure.time_s if failure is not None else settings.duration_s
-    return Result(columns=columns, status=status, failure=failure, wall_time_s=wall, simulated_s=simulated,
-                  settings=settings, metadata=plant.metadata(log), compile_time_s=compile_time, layout=layout)
+    run = LoopRun(stepper, plant, plan, settings, stop_on_violation=stop_on_violation)
+    run.advance_to(plan.steps + 1, progress=progress)
+    return run.result(progress=progress)
+
+
+class LoopRun:
+    """One run of :func:`run_loop`, advanced in pieces: :meth:`advance_to` a control step (as often as wanted,
+    chunk by chunk as ``stepper.chunk_steps`` says), then :meth:`result` once.
+
+    :func:`run_loop` advances it to the end in one call; :class:`momaslope.envs.SlopeTrackingEnv` one env step
+    per call, so both end in the same log, failure capture and Result. ``log`` holds the rows written so far
+    (their derived columns only after :meth:`complete`); ``running`` is False once the run failed, stopped on a
+    contact violation or reached its final sample; ``next_step`` is the first control step not yet run.
+    """
+
+    def __init__(self, stepper: Stepper, plant, plan: LoopPlan, settings: SimulationSettings, *,
+                 stop_on_violation: bool):
+        self.stepper, self.plant, self.plan, self.settings = stepper, plant, plan, settings
+        self.stop_on_violation = bool(stop_on_violation)
+        self.signals, self.compile_time_s = stepper.prepare()
+        self.layout = LogLayout(plant.model.n_joints, signals=self.signals, **plant.log_blocks)
+        self.log = RunLog(self.layout, plan.log_capacity)
+        self.status, self.failure, self.violation = RunStatus.COMPLETED, None, None
+        self.checked = 0        # rows of the log checked for a contact violation
+        self.next_step = 0
+        self.wall_time_s = 0.0
+        self._result: Result | None = None
+
+    @property
+    def running(self) -> bool:
+        return (self.status == RunStatus.COMPLETED and self.violation is None
+                and self.next_step <= self.plan.steps)
+
+    def advance_to(self, end: int, *, progress: Callable[[float], None] | None = None) -> bool:
+        """Run control steps ``next_step`` ≤ k < ``end`` (at most ``plan.steps + 1``: step N is the final sample)
+        in chunks, capturing a failure as :func:`run_loop` does; returns :attr:`running`."""
+        plan, stepper, log = self.plan, self.stepper, self.log
+        end = min(int(end), plan.steps + 1)
+        start = _time.perf_counter()
+        try:
+            while self.running and self.next_step < end:
+                begin = self.next_step
+                stop = min(begin + stepper.chunk_steps, end)
+                stepper.advance(begin, stop, log)
+                self.next_step = stop
+                if self.stop_on_violation:
+                    self.violation = self.plant.contact(log, self.checked)
+                    self.checked = log.count
+                if progress is not None and stop <= plan.steps and self.violation is None:
+                    progress(stop * plan.period)
+        except SimulationDiverged as exc:
+            self.status, self.failure = RunStatus.DIVERGED, exc
+        except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+            self.status, self.failure = RunStatus.DIVERGED, SimulationDiverged(_last_time(log),
+                                                                               f"{type(exc).__name__}: {exc}")
+        except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM through the CLI's handler: keep the log so far
+            self.wall_time_s += _time.perf_counter() - start
+            if log.count == 0:
+                stepper.finish(False)
+                raise  # nothing logged yet: nothing to keep
+            self.status, self.failure = RunStatus.INTERRUPTED, interruption(exc, _last_time(log))
+        self.wall_time_s += _time.perf_counter() - start
+        return self.running
+
+    def result(self, *, progress: Callable[[float], None] | None = None) -> Result:
+        """End the run where it is (the stepper hands its state back, the derived and contact columns are
+        filled, a contact violation with ``stop_on_violation`` truncates the log there) and return its Result
+        (the same object on a second call)."""
+        if self._result is not None:
+            return self._result
+        stepper, plant, log, settings = self.stepper, self.plant, self.log, self.settings
+        status, failure, violation = self.status, self.failure, self.violation
+        # (as before the split: a run stopped on a contact violation also hands over the held ĝ)
+        ended = self.next_step > self.plan.steps or violation is not None
+        stepper.finish(status == RunStatus.COMPLETED and ended)
+        stepper.complete(log)
+        if violation is None:
+            violation = plant.contact(log, self.checked)  # the rows not checked yet (all of them in "report" mode)
+        if self.stop_on_violation and violation is not None:  # the first violation, before any later failure
+            index, cause = violation
+            log.truncate(index + 1)
+            status, failure = RunStatus.STOPPED, SimulationDiverged(_last_time(log), cause)
+        if progress is not None:
+            progress(settings.duration_s if failure is None else failure.time_s)
+        columns = log.columns()
+        if failure is not None:
+            simulated = failure.time_s
+        elif self.next_step > self.plan.steps:
+            simulated = settings.duration_s
+        else:  # ended early (an episode closed before its end): the time reached
+            simulated = self.next_step * self.plan.period
+        self.status, self.failure = status, failure
+        self._result = Result(columns=columns, status=status, failure=failure, wall_time_s=self.wall_time_s,
+                              simulated_s=simulated, settings=settings, metadata=plant.metadata(log),
+                              compile_time_s=self.compile_time_s, layout=self.layout)
+        return self._result
 
 
 def _last_time(log: RunLog) -> float:
