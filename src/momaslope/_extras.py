@@ -2,8 +2,9 @@
 
 ``pip install momaslope`` installs the core (the model, the controllers, the compiled loop, scenarios, figures);
 the extras add ``mujoco`` (the second plant and its model check), ``batch`` (Dask: ``compare``, ``sweep``,
-``montecarlo`` on workers or a cluster), ``viz`` (meshcat's three.js page and ffmpeg for the animation) and
-``retime`` (toppra: time-optimal retiming under torque, friction and tip-over limits, ``momaslope retime``).
+``montecarlo`` on workers or a cluster), ``viz`` (meshcat's three.js page and ffmpeg for the animation),
+``retime`` (toppra: time-optimal retiming under torque, friction and tip-over limits, ``momaslope retime``) and
+``rl`` (Gymnasium: the environment of :mod:`momaslope.envs`, ``momaslope env-check``).
 :func:`require` raises :class:`MissingExtra` naming the extra to install; the command line prints it as one
 ``error:`` line with exit status 2.
 """
@@ -16,7 +17,7 @@ __all__ = ["MissingExtra", "EXTRAS", "require"]
 
 #: Each extra and the modules it provides.
 EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed"), "viz": ("meshcat", "imageio_ffmpeg"),
-          "retime": ("toppra",)}
+          "retime": ("toppra",), "rl": ("gymnasium",)}
 
 
 class MissingExtra(ImportError):

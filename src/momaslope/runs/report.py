@@ -19,7 +19,7 @@ from ..analysis.contact import contact_metrics
 from ..analysis.metrics import compute_metrics
 from .folders import METRICS, SCENARIO, TIMESERIES, FolderBusy, OutputFolder, write_metrics, write_timeseries
 
-__all__ = ["RunReport", "run_to_folder", "scenario_metrics", "controlled_condition"]
+__all__ = ["RunReport", "run_to_folder", "result_to_folder", "scenario_metrics", "controlled_condition"]
 
 
 @dataclass
@@ -61,12 +61,37 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
     """
     setup = build_run(scenario)
     folder = OutputFolder(out_dir)
+    return _into_folder(folder, scenario, setup, lambda: run_scenario(scenario, progress=progress, setup=setup),
+                        figures=figures)
+
+
+def result_to_folder(scenario: Scenario, setup, result: Result, out_dir: str | Path, *, figures: bool = True,
+                     controller_label: str | None = None) -> RunReport:
+    """Write a run made elsewhere (an episode of :class:`momaslope.envs.SlopeTrackingEnv`) as
+    :func:`run_to_folder` writes its own: ``scenario.toml`` (``scenario``, the episode's), ``timeseries.csv``,
+    ``metrics.json`` with the same keys, the figures. ``setup`` is the run's
+    :class:`~momaslope.sim.build.RunSetup`; ``controller_label`` replaces the metrics' ``controller``.
+
+    Raises
+    ------
+    OSError
+        If the folder cannot be created or written (nothing is left in it).
+    """
+    return _into_folder(OutputFolder(out_dir), scenario, setup, lambda: result, figures=figures,
+                        controller_label=controller_label)
+
+
+def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool,
+                 controller_label: str | None = None) -> RunReport:
+    """scenario.toml, then ``run()`` (the Result), then its time series, metrics and figures, staged in ``folder``."""
     try:
         folder.file(SCENARIO).write_text(scenario_to_toml(scenario))
-        result = run_scenario(scenario, progress=progress, setup=setup)
+        result = run()
         metrics = scenario_metrics(scenario, result, torque_limits=setup.robot.torque_limits,
                                    n_joints=setup.plant.n_joints)
         metrics["max_controlled_jacobian_condition"] = controlled_condition(setup, result)
+        if controller_label is not None:
+            metrics["controller"] = controller_label
         write_timeseries(folder.file(TIMESERIES), result)
         write_metrics(folder.file(METRICS), metrics)
         interrupted = result.status == RunStatus.INTERRUPTED  # keep the log; skip the slow figures
@@ -75,7 +100,7 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
             force = scenario.disturbances.force
             events = [(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else []
             plot_all(result, folder.staging, n_joints=setup.plant.n_joints, torque_limits=setup.robot.torque_limits,
-                     title=f"{scenario.name} / {scenario.controller.name}", events=events,
+                     title=f"{scenario.name} / {controller_label or scenario.controller.name}", events=events,
                      friction=scenario.ground.friction)
         files = folder.commit()
     except OSError as exc:  # e.g. the disk filled while writing: nothing of this run is left in the folder

@@ -11,7 +11,7 @@ from .python_loop import PythonStepper
 from .result import Result
 from .scenario import Scenario
 
-__all__ = ["run_scenario", "simulate_setup", "make_plant", "build_run", "RunSetup", "warm_up", "COMPILED_STEPPERS"]
+__all__ = ["run_scenario", "simulate_setup", "run_metadata", "make_plant", "build_run", "RunSetup", "warm_up", "COMPILED_STEPPERS"]
 
 #: The compiled engine's stepper on each plant (``integration.plant``): the compiled loop on the model, the
 #: compiled law and MuJoCo in one kernel on MuJoCo. (:class:`~momaslope.sim.law_stepper.CompiledLawStepper`, the
@@ -66,10 +66,17 @@ def simulate_setup(setup: RunSetup, *, progress=None) -> Result:
                            measures_force=scenario.controller.measured_force)
     result = run_loop(stepper, plant, plan, settings, stop_on_violation=scenario.ground.on_violation == "stop",
                       progress=progress)
-    result.metadata.update(engine=setup.engine.name, engine_reason=setup.engine.reason, scenario=scenario.name,
-                           robot=setup.robot.name, controller=scenario.controller.name, seed=scenario.seed,
-                           slope_deg=scenario.slope_deg)
+    result.metadata.update(run_metadata(setup))
     return result
+
+
+def run_metadata(setup: RunSetup) -> dict:
+    """What :func:`run_scenario` adds to ``Result.metadata``: the engine (and why not the compiled one), the
+    scenario, robot, controller, seed and slope."""
+    scenario = setup.scenario
+    return dict(engine=setup.engine.name, engine_reason=setup.engine.reason, scenario=scenario.name,
+                robot=setup.robot.name, controller=scenario.controller.name, seed=scenario.seed,
+                slope_deg=scenario.slope_deg)
 
 
 def warm_up() -> float:

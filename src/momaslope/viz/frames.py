@@ -13,7 +13,7 @@ from ..model import SlopeModel
 from ..model.kinematics import rot_y
 from .run_data import RunData
 
-__all__ = ["AnimationFrames", "sample_rows", "animation_frames", "margin_colour", "inradius", "slope_extent",
+__all__ = ["AnimationFrames", "sample_rows", "animation_frames", "series_frames", "margin_colour", "inradius", "slope_extent",
            "homogeneous"]
 
 
@@ -74,16 +74,20 @@ def animation_frames(run: RunData, *, fps: float = 30.0, speed: float = 1.0) -> 
     The placements are Pinocchio's joint and frame placements of the run's :class:`~momaslope.model.SlopeModel` in the
     slope frame S, rotated to B by ᴮR_S = Ry(−θs) (eq. 1).
     """
+    return series_frames(run.model, run.series, sample_rows(run.series.time, fps=fps, speed=speed))
+
+
+def series_frames(model: SlopeModel, series, rows: np.ndarray) -> AnimationFrames:
+    """The frames of rows ``rows`` of ``series`` (a :class:`~momaslope.viz.run_data.RunSeries`) of a run of
+    ``model``: every body placed by forward kinematics, as :func:`animation_frames` does (the Gymnasium env
+    draws its episode so far with it)."""
     import pinocchio as pin
-    model = run.model
     pin_model, pin_data = model.pin_model, model.pin_data
     ids = [pin_model.getJointId(name) for name in ("platform_yaw", "wheel_left", "wheel_right")]
     arm_ids = [pin_model.getJointId(f"joint_{index}") for index in range(1, model.n_joints + 1)]
     if any(index >= pin_model.njoints for index in ids + arm_ids):
         raise RuntimeError("the Pinocchio model lacks the platform, wheel or arm joints this module expects")
     rotation = homogeneous(rot_y(-model.slope), np.zeros(3))
-    series = run.series
-    rows = sample_rows(series.time, fps=fps, speed=speed)
     zeta = series.zeta[rows]
     count = rows.size
     platform, wheels = np.empty((count, 4, 4)), np.empty((count, 2, 4, 4))

@@ -13,7 +13,7 @@ from ..model.kinematics import rot_y
 from .frames import AnimationFrames, inradius, margin_colour, slope_extent
 from .geometry import robot_geometry
 
-__all__ = ["render_video"]
+__all__ = ["render_video", "VideoCanvas"]
 
 
 def _box_faces(size, centre) -> np.ndarray:
@@ -49,114 +49,139 @@ def _mesh_hulls(parts) -> list:
     return hulls
 
 
+class VideoCanvas:
+    """The video's scene of ``frames`` on one Matplotlib figure (no pyplot): :meth:`draw` frame k, then grab it
+    (:func:`render_video`) or read it as pixels (:meth:`rgb`, the Gymnasium env's ``render``). With ``meshes``, a
+    URDF arm's visual meshes are drawn as their convex hulls (one shaded triangle collection, depth-sorted by
+    Matplotlib): its 3-D axes cannot draw the full meshes' 10⁵ triangles per frame."""
+
+    def __init__(self, frames: AnimationFrames, model: SlopeModel, *, title: str = "", dpi: int = 100,
+                 meshes: bool = True, size_in: tuple[float, float] = (9.6, 5.4)):
+        from matplotlib.figure import Figure
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+        self.frames, self.dpi = frames, dpi
+        geometry = robot_geometry(model.robot, meshes=meshes)
+        hulls = _mesh_hulls(geometry.meshes)
+        figure = Figure(figsize=size_in, dpi=dpi)
+        self.figure = figure
+        axes = figure.add_axes([0, 0, 1, 1], projection="3d", computed_zorder=False)  # drawn in this order
+        x0, x1, y0, y1 = slope_extent(frames, model, margin=0.25)
+        rotation = rot_y(-model.slope)
+        xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, 0.25), np.arange(y0, y1 + 1e-9, 0.25))
+        grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1) @ rotation.T
+        axes.plot_surface(grid[..., 0], grid[..., 1], grid[..., 2], color="#c9c2b0", edgecolor="#8a8474",
+                          linewidth=0.4, alpha=0.9, shade=False, zorder=0)
+        axes.plot(*frames.desired.T, color="#1a9e3f", linewidth=1.5, label="desired path", zorder=5)
+        trace, = axes.plot([], [], [], color="#e8590c", linewidth=2.0, label="end-effector trace", zorder=6)
+        body = Poly3DCollection(_box_faces(geometry.body_size, geometry.body_centre), facecolor="#b3261e",
+                                edgecolor="#5c120e", alpha=0.6, zorder=3)
+        axes.add_collection3d(body)
+        angles = np.linspace(0, 2 * np.pi, 25)
+        disc = np.column_stack([geometry.wheel_radius * np.cos(angles), np.zeros_like(angles),
+                                geometry.wheel_radius * np.sin(angles)])
+        wheels = [Poly3DCollection([disc], facecolor="#222222", edgecolor="#000000", zorder=2) for _ in range(2)]
+        for wheel in wheels:
+            axes.add_collection3d(wheel)
+        spokes = [axes.plot([], [], [], color="#f2c94c", linewidth=2.5, zorder=4)[0] for _ in range(2)]
+        caster, = axes.plot([], [], [], "o", color="#333333", markersize=6, zorder=2)
+        links = [axes.plot([], [], [], color="#3b7ddd", linewidth=6, solid_capstyle="round", zorder=7)[0]
+                 for _ in range(model.n_joints)]
+        hull_collection = None
+        if hulls:
+            hull_collection = Poly3DCollection([np.zeros((3, 3))], edgecolor="none", zorder=7)
+            axes.add_collection3d(hull_collection)
+            light = np.array([-0.4, -0.8, 0.6]) / np.linalg.norm([-0.4, -0.8, 0.6])
+            hull_rgb = np.array([[0.29, 0.31, 0.35], [0.42, 0.45, 0.50]])
+        tip, = axes.plot([], [], [], "o", color="#e8590c", markersize=6, zorder=8)
+        force, = axes.plot([], [], [], color="#d6336c", linewidth=3, zorder=9)
+        normals = [axes.plot([], [], [], color="#5f3dc4", linewidth=2.5, zorder=9)[0] for _ in range(3)]
+        support = None
+        if frames.normal_forces is not None:
+            support = Poly3DCollection([geometry.contacts], alpha=0.6, zorder=1)
+            axes.add_collection3d(support)
+            colours = margin_colour(frames.zmp_margin, inradius(geometry.contacts[:, :2]))
+        text = figure.text(0.01, 0.98, "", va="top", family="monospace", fontsize=10)
+        figure.text(0.99, 0.98, title, va="top", ha="right", fontsize=11)
+        points = np.vstack([grid.reshape(-1, 3), frames.end_effector[:, :3, 3]])
+        low, high = points.min(axis=0), points.max(axis=0)
+        axes.set_xlim(low[0], high[0]), axes.set_ylim(low[1], high[1]), axes.set_zlim(low[2], high[2])
+        axes.set_box_aspect(high - low, zoom=1.3)
+        axes.view_init(elev=22, azim=-70)
+        axes.set_axis_off()
+        axes.legend(loc="lower left", fontsize=9)
+        force_scale = 0.25 / max(float(np.max(np.linalg.norm(frames.force, axis=1))), 1e-9)
+        normal_b = rotation @ np.array([0.0, 0.0, 1.0])
+        normal_scale = 0.0 if frames.normal_forces is None else 0.45 / max(float(np.max(frames.normal_forces)), 1e-9)
+
+        def draw(k: int) -> None:
+            platform = frames.platform[k]
+            body.set_verts(_apply(platform, _box_faces(geometry.body_size, geometry.body_centre).reshape(-1, 3))
+                           .reshape(6, 4, 3))
+            for side in range(2):
+                wheel = frames.wheels[k, side]
+                wheels[side].set_verts([_apply(wheel, disc)])
+                spoke = _apply(wheel, np.array([[-0.8, 0, 0], [0.8, 0, 0]]) * geometry.wheel_radius
+                               + [0, (0.5 if side == 0 else -0.5) * geometry.wheel_width + 0.0, 0])
+                spokes[side].set_data_3d(*spoke.T)
+            caster.set_data_3d(*_apply(platform, geometry.contacts[2:3] + [0, 0, geometry.caster_radius]).T)
+            for i, (segments, line) in enumerate(zip(geometry.link_segments, links)):
+                if geometry.link_has_segment[i]:
+                    line.set_data_3d(*_apply(frames.joints[k, i], np.array(segments)).T)
+            if hull_collection is not None:
+                triangles, shades = [], []
+                for node, points, faces in hulls:
+                    placed = _apply(platform if node == 0 else frames.joints[k, node - 1], points)[faces]
+                    normal = np.cross(placed[:, 1] - placed[:, 0], placed[:, 2] - placed[:, 0])
+                    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+                    brightness = 0.45 + 0.55 * np.abs(normal @ light)
+                    triangles.append(placed)
+                    shades.append(brightness[:, None] * hull_rgb[node % 2])
+                hull_collection.set_verts(np.concatenate(triangles))
+                hull_collection.set_facecolor(np.clip(np.concatenate(shades), 0.0, 1.0))
+            end = frames.end_effector[k, :3, 3]
+            tip.set_data_3d([end[0]], [end[1]], [end[2]])
+            trace.set_data_3d(*frames.end_effector[:k + 1, :3, 3].T)
+            vector = frames.force[k] * force_scale
+            force.set_data_3d(*np.array([end - vector, end]).T)
+            lines = (f"t = {frames.times[k]:6.2f} s   slope {frames.slope_deg:g}°\n|e_p| = "
+                     f"{frames.position_error_mm[k]:.3f} mm   |F_ext| = {np.linalg.norm(frames.force[k]):.1f} N")
+            if frames.normal_forces is not None:
+                contacts = _apply(platform, geometry.contacts)
+                for c in range(3):
+                    value = max(float(frames.normal_forces[k, c]), 0.0) * normal_scale
+                    normals[c].set_data_3d(*np.array([contacts[c], contacts[c] + value * normal_b]).T)
+                support.set_verts([contacts])
+                support.set_facecolor(colours[k])
+                lines += (f"\nN = {frames.normal_forces[k, 0]:.1f}, {frames.normal_forces[k, 1]:.1f}, "
+                          f"{frames.normal_forces[k, 2]:.1f} N   ZMP margin {1e3 * frames.zmp_margin[k]:.1f} mm")
+            text.set_text(lines)
+
+        self._draw = draw
+
+    def draw(self, k: int) -> None:
+        """Put frame ``k`` of the frames on the figure."""
+        self._draw(k)
+
+    def rgb(self) -> np.ndarray:
+        """The figure as it is drawn now, (H, W, 3) uint8 (Matplotlib's Agg canvas)."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        canvas = self.figure.canvas if isinstance(self.figure.canvas, FigureCanvasAgg) else FigureCanvasAgg(self.figure)
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
 def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *, fps: float = 30.0,
                  title: str = "", dpi: int = 100, meshes: bool = True) -> Path:
     """Draw the scene of ``frames`` with Matplotlib into an MP4 (ffmpeg of ``imageio-ffmpeg``) or a GIF.
 
-    The format follows the suffix of ``path`` (``.mp4`` or ``.gif``); ``fps`` frames per second. With
-    ``meshes``, a URDF arm's visual meshes are drawn as their convex hulls (one shaded triangle collection,
-    depth-sorted by Matplotlib): its 3-D axes cannot draw the full meshes' 10⁵ triangles per frame.
+    The format follows the suffix of ``path`` (``.mp4`` or ``.gif``); ``fps`` frames per second; the scene is
+    :class:`VideoCanvas`'s (a URDF arm's meshes as their convex hulls with ``meshes``).
     """
     import matplotlib
     from matplotlib import animation as mpl_animation
-    from matplotlib.figure import Figure
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     path = Path(path)
-    geometry = robot_geometry(model.robot, meshes=meshes)
-    hulls = _mesh_hulls(geometry.meshes)
-    figure = Figure(figsize=(9.6, 5.4), dpi=dpi)
-    axes = figure.add_axes([0, 0, 1, 1], projection="3d", computed_zorder=False)  # drawn in this order
-    x0, x1, y0, y1 = slope_extent(frames, model, margin=0.25)
-    rotation = rot_y(-model.slope)
-    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, 0.25), np.arange(y0, y1 + 1e-9, 0.25))
-    grid = np.stack([xs, ys, np.zeros_like(xs)], axis=-1) @ rotation.T
-    axes.plot_surface(grid[..., 0], grid[..., 1], grid[..., 2], color="#c9c2b0", edgecolor="#8a8474",
-                      linewidth=0.4, alpha=0.9, shade=False, zorder=0)
-    axes.plot(*frames.desired.T, color="#1a9e3f", linewidth=1.5, label="desired path", zorder=5)
-    trace, = axes.plot([], [], [], color="#e8590c", linewidth=2.0, label="end-effector trace", zorder=6)
-    body = Poly3DCollection(_box_faces(geometry.body_size, geometry.body_centre), facecolor="#b3261e",
-                            edgecolor="#5c120e", alpha=0.6, zorder=3)
-    axes.add_collection3d(body)
-    angles = np.linspace(0, 2 * np.pi, 25)
-    disc = np.column_stack([geometry.wheel_radius * np.cos(angles), np.zeros_like(angles),
-                            geometry.wheel_radius * np.sin(angles)])
-    wheels = [Poly3DCollection([disc], facecolor="#222222", edgecolor="#000000", zorder=2) for _ in range(2)]
-    for wheel in wheels:
-        axes.add_collection3d(wheel)
-    spokes = [axes.plot([], [], [], color="#f2c94c", linewidth=2.5, zorder=4)[0] for _ in range(2)]
-    caster, = axes.plot([], [], [], "o", color="#333333", markersize=6, zorder=2)
-    links = [axes.plot([], [], [], color="#3b7ddd", linewidth=6, solid_capstyle="round", zorder=7)[0]
-             for _ in range(model.n_joints)]
-    hull_collection = None
-    if hulls:
-        hull_collection = Poly3DCollection([np.zeros((3, 3))], edgecolor="none", zorder=7)
-        axes.add_collection3d(hull_collection)
-        light = np.array([-0.4, -0.8, 0.6]) / np.linalg.norm([-0.4, -0.8, 0.6])
-        hull_rgb = np.array([[0.29, 0.31, 0.35], [0.42, 0.45, 0.50]])
-    tip, = axes.plot([], [], [], "o", color="#e8590c", markersize=6, zorder=8)
-    force, = axes.plot([], [], [], color="#d6336c", linewidth=3, zorder=9)
-    normals = [axes.plot([], [], [], color="#5f3dc4", linewidth=2.5, zorder=9)[0] for _ in range(3)]
-    support = None
-    if frames.normal_forces is not None:
-        support = Poly3DCollection([geometry.contacts], alpha=0.6, zorder=1)
-        axes.add_collection3d(support)
-        colours = margin_colour(frames.zmp_margin, inradius(geometry.contacts[:, :2]))
-    text = figure.text(0.01, 0.98, "", va="top", family="monospace", fontsize=10)
-    figure.text(0.99, 0.98, title, va="top", ha="right", fontsize=11)
-    points = np.vstack([grid.reshape(-1, 3), frames.end_effector[:, :3, 3]])
-    low, high = points.min(axis=0), points.max(axis=0)
-    axes.set_xlim(low[0], high[0]), axes.set_ylim(low[1], high[1]), axes.set_zlim(low[2], high[2])
-    axes.set_box_aspect(high - low, zoom=1.3)
-    axes.view_init(elev=22, azim=-70)
-    axes.set_axis_off()
-    axes.legend(loc="lower left", fontsize=9)
-    force_scale = 0.25 / max(float(np.max(np.linalg.norm(frames.force, axis=1))), 1e-9)
-    normal_b = rotation @ np.array([0.0, 0.0, 1.0])
-    normal_scale = 0.0 if frames.normal_forces is None else 0.45 / max(float(np.max(frames.normal_forces)), 1e-9)
-
-    def draw(k: int) -> None:
-        platform = frames.platform[k]
-        body.set_verts(_apply(platform, _box_faces(geometry.body_size, geometry.body_centre).reshape(-1, 3))
-                       .reshape(6, 4, 3))
-        for side in range(2):
-            wheel = frames.wheels[k, side]
-            wheels[side].set_verts([_apply(wheel, disc)])
-            spoke = _apply(wheel, np.array([[-0.8, 0, 0], [0.8, 0, 0]]) * geometry.wheel_radius
-                           + [0, (0.5 if side == 0 else -0.5) * geometry.wheel_width + 0.0, 0])
-            spokes[side].set_data_3d(*spoke.T)
-        caster.set_data_3d(*_apply(platform, geometry.contacts[2:3] + [0, 0, geometry.caster_radius]).T)
-        for i, (segments, line) in enumerate(zip(geometry.link_segments, links)):
-            if geometry.link_has_segment[i]:
-                line.set_data_3d(*_apply(frames.joints[k, i], np.array(segments)).T)
-        if hull_collection is not None:
-            triangles, shades = [], []
-            for node, points, faces in hulls:
-                placed = _apply(platform if node == 0 else frames.joints[k, node - 1], points)[faces]
-                normal = np.cross(placed[:, 1] - placed[:, 0], placed[:, 2] - placed[:, 0])
-                normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
-                brightness = 0.45 + 0.55 * np.abs(normal @ light)
-                triangles.append(placed)
-                shades.append(brightness[:, None] * hull_rgb[node % 2])
-            hull_collection.set_verts(np.concatenate(triangles))
-            hull_collection.set_facecolor(np.clip(np.concatenate(shades), 0.0, 1.0))
-        end = frames.end_effector[k, :3, 3]
-        tip.set_data_3d([end[0]], [end[1]], [end[2]])
-        trace.set_data_3d(*frames.end_effector[:k + 1, :3, 3].T)
-        vector = frames.force[k] * force_scale
-        force.set_data_3d(*np.array([end - vector, end]).T)
-        lines = (f"t = {frames.times[k]:6.2f} s   slope {frames.slope_deg:g}°\n|e_p| = "
-                 f"{frames.position_error_mm[k]:.3f} mm   |F_ext| = {np.linalg.norm(frames.force[k]):.1f} N")
-        if frames.normal_forces is not None:
-            contacts = _apply(platform, geometry.contacts)
-            for c in range(3):
-                value = max(float(frames.normal_forces[k, c]), 0.0) * normal_scale
-                normals[c].set_data_3d(*np.array([contacts[c], contacts[c] + value * normal_b]).T)
-            support.set_verts([contacts])
-            support.set_facecolor(colours[k])
-            lines += (f"\nN = {frames.normal_forces[k, 0]:.1f}, {frames.normal_forces[k, 1]:.1f}, "
-                      f"{frames.normal_forces[k, 2]:.1f} N   ZMP margin {1e3 * frames.zmp_margin[k]:.1f} mm")
-        text.set_text(lines)
-
+    scene = VideoCanvas(frames, model, title=title, dpi=dpi, meshes=meshes)
+    figure, draw = scene.figure, scene.draw
     suffix = path.suffix.lower()
     if suffix == ".mp4":
         require("viz", "an MP4 video", modules=("imageio_ffmpeg",))
