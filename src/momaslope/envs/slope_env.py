@@ -195,14 +195,16 @@ class SlopeTrackingEnv(gym.Env):
             raise RuntimeError("SlopeTrackingEnv.step: call reset() first (the episode has ended)")
         stepper, run, plan = self._stepper, self._run, self.plan
         stepper.applied[1] = self.action_torque(action)
-        end = run.next_step + self.steps_per_env_step
-        run.advance_to(plan.steps + 1 if end >= plan.steps else end)
+        end = min(run.next_step + self.steps_per_env_step, plan.steps)
+        run.advance_to(end)
+        tau = stepper.law_work.tau.copy()  # applied over the last period run
+        if end == plan.steps and run.running:
+            run.advance_to(plan.steps + 1)  # the final sample, as a run logs it (nothing applied after it)
         if run.status == RunStatus.INTERRUPTED:
             raise KeyboardInterrupt(str(run.failure))
         failed = run.status == RunStatus.DIVERGED or run.violation is not None
         t = run.failure.time_s if run.status == RunStatus.DIVERGED else min(run.next_step, plan.steps) * plan.period
         zeta, qdot = self._state()
-        tau = stepper.law_work.tau.copy()
         self._tau_last[:] = np.nan_to_num(tau)
         raw = self._observer.raw(t, zeta, qdot, self._tau_last, self._measured_force(t))
         observation = np.clip(np.nan_to_num(raw, nan=0.0), self.layout.low, self.layout.high).astype(np.float32)
