@@ -45,6 +45,7 @@ def test_the_core_needs_no_extra(tmp_path):
     ("mujoco", ["mjcf", "pioneer3dx-powercube4"]),
     ("batch", ["compare", "paper", "--controllers", "pid", "--workers", "2", *TINY]),
     ("retime", ["retime", "paper", "--friction-margin", "0.05"]),
+    ("rl", ["env-check", "paper", "--set", "duration_s=0.002"]),
 ])
 def test_a_command_names_its_missing_extra(tmp_path, extra, argv):
     out = ["--out", str(tmp_path / "out")] if argv[0] in ("run", "compare", "retime") else []

@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "momaslope"
 
 #: Lowest first; a module may import its own layer and those before it.
 LAYERS = ["_lazy", "_jit", "_extras", "errors", "_validation", "reference", "robot", "model", "mujoco", "control", "sim",
-          "analysis", "runs", "viz", "cli"]
+          "analysis", "runs", "viz", "envs", "cli"]
 #: Most lines a module may have (the animation's modules: fewer, they were split by idea).
 MAX_LINES, MAX_LINES_VIZ = 600, 400
 

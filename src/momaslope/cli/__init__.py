@@ -1,7 +1,7 @@
 """The ``momaslope`` command line: thin glue over the library; every error is one ``error:`` line, exit 2.
 
 One module per group of commands (``model``: robots, check-model; ``runs``: scenarios, run, warm-up, check-step;
-``batch``: compare, sweep, montecarlo on Dask; ``animate``; ``retime``); each command parses its options, calls one
+``batch``: compare, sweep, montecarlo on Dask; ``animate``; ``retime``; ``envs``: env-check); each command parses its options, calls one
 library function and prints.
 """
 
@@ -34,6 +34,7 @@ from . import batch as _batch_commands  # noqa: E402,F401
 from . import robust as _robust_commands  # noqa: E402,F401
 from . import learn as _learn_commands  # noqa: E402,F401
 from . import retime as _retime_commands  # noqa: E402,F401
+from . import envs as _env_commands  # noqa: E402,F401
 
 
 def _one_line(text: str) -> str:
