@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.compiled import pose_and_jacobian
+from ..model.compiled import CONTACT_ROW_SIZE, contact_rows, pose_and_jacobian
 from ..sim.log_layout import (CONTACT_COLUMNS, CONTACT_DEMAND, CONTACT_FORCE_ANGLE, CONTACT_NORMAL,
                               CONTACT_ZMP_MARGIN, LogLayout)
 from ..sim.reference import evaluate_segments
@@ -137,17 +137,27 @@ class Observer:
         self._pose, self._jacobian = np.zeros(6), np.zeros((6, model.n_q))
         self._reference = np.zeros((3, 6))
         self.weight_n = float(model.robot.total_mass) * 9.81
+        self._contact_scratch = np.empty(2 * model.n_zeta + 40)
 
     def reference(self, t: float) -> np.ndarray:
         """(x_d, ẋ_d, ẍ_d) (3, 6) at ``t`` from the sampled reference (a new array)."""
         evaluate_segments(self.segments, self.segment_step, float(t), self._reference)
         return self._reference.copy()
 
+    def contact(self, zeta: np.ndarray, qdot: np.ndarray, tau: np.ndarray, f_ext: np.ndarray) -> np.ndarray:
+        """Contact rows (:data:`~momaslope.sim.log_layout.CONTACT_COLUMNS`) of K pictures in one call of the
+        compiled kernel (:func:`momaslope.model.compiled.contact_rows`; its checked wrapper costs more than the
+        kernel): ``zeta`` (K, n+5), ``qdot``, ``tau`` (K, n+2), ``f_ext`` (K, 6), C-contiguous float64."""
+        out = np.empty((zeta.shape[0], CONTACT_ROW_SIZE))
+        contact_rows(self._params, self._work, zeta, qdot, tau, f_ext, self._contact_scratch, out)
+        return out
+
     def raw(self, t: float, zeta: np.ndarray, qdot: np.ndarray, tau_commanded: np.ndarray,
-            f_measured: np.ndarray | None) -> np.ndarray:
+            f_measured: np.ndarray | None, *, contact_row: np.ndarray | None = None) -> np.ndarray:
         """The observation at ``t`` (s) before clipping, float64: the module docstring's blocks from the
         measured ζ (n+5,), q̇ (n+2,), the torque commanded over the last control period (n+2,) and the
-        measured F_ext (6,) or None."""
+        measured F_ext (6,) or None. ``contact_row``: the contact picture of these, if already computed
+        (:meth:`contact`)."""
         zeta = np.ascontiguousarray(zeta, dtype=float)
         qdot = np.ascontiguousarray(qdot, dtype=float)
         pose_and_jacobian(self._params, self._work, zeta, self._pose, self._jacobian)
@@ -162,10 +172,10 @@ class Observer:
         observed[2:] = _wrap(observed[2:])
         out[s["zeta"]] = observed
         out[s["qdot"]] = qdot
-        force = np.zeros((1, 6)) if f_measured is None else np.asarray(f_measured, dtype=float).reshape(1, 6)
-        row = self.model.compiled.contact_rows(zeta[None], qdot[None], np.asarray(tau_commanded, float)[None],
-                                               force)[0]
-        contact = row[_CONTACT_INDEX].copy()
+        if contact_row is None:
+            force = np.zeros((1, 6)) if f_measured is None else np.asarray(f_measured, dtype=float).reshape(1, 6)
+            contact_row = self.contact(zeta[None], qdot[None], np.asarray(tau_commanded, float)[None], force)[0]
+        contact = contact_row[_CONTACT_INDEX].copy()
         contact[[0, 1, 2, 6]] /= self.weight_n
         contact[3:5] = np.where(np.isfinite(contact[3:5]), contact[3:5], DEMAND_BOUND)
         out[s["contact"]] = contact
@@ -174,8 +184,12 @@ class Observer:
 
     def observe(self, t, zeta, qdot, tau_commanded, f_measured) -> np.ndarray:
         """:meth:`raw` clipped to the bounds (non-finite elements to the nearest bound, NaN to 0) as float32."""
-        raw = np.nan_to_num(self.raw(t, zeta, qdot, tau_commanded, f_measured), nan=0.0,
-                            posinf=np.inf, neginf=-np.inf)
+        return self.clip(self.raw(t, zeta, qdot, tau_commanded, f_measured))
+
+    def clip(self, raw: np.ndarray) -> np.ndarray:
+        """``raw`` clipped to the bounds (±∞ to the bound, NaN to 0) as float32."""
+        if not np.isfinite(raw).all():
+            raw = np.where(np.isnan(raw), 0.0, raw)
         return np.clip(raw, self.layout.low, self.layout.high).astype(np.float32)
 
 

@@ -91,7 +91,9 @@ def reward_terms(error: np.ndarray, tau: np.ndarray, torque_limits: np.ndarray, 
                  friction: float, failed: bool) -> dict:
     """The terms of the module docstring from the pose error e (6,) (m, rad) at the end of the step, the τ
     (n+2,) applied over its last control period, the true contact row (14,) and whether the step failed."""
-    error = np.nan_to_num(np.asarray(error, dtype=float), nan=1e3, posinf=1e3, neginf=-1e3)
+    error = np.asarray(error, dtype=float)
+    if not np.isfinite(error).all():  # a non-finite state: the largest error a run can report
+        error = np.nan_to_num(error, nan=1e3, posinf=1e3, neginf=-1e3)
     effort = float(np.mean((np.asarray(tau, dtype=float) / torque_limits) ** 2))
     return {"position": 1e3 * float(np.linalg.norm(error[:3])),
             "orientation": math.degrees(float(np.linalg.norm(error[3:]))),

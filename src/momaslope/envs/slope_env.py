@@ -136,6 +136,8 @@ class SlopeTrackingEnv(gym.Env):
         self._setup = self._run = self._stepper = None
         self._episode_scenario = None
         self._tau_last = np.zeros(model.n_q)
+        self._pair = {"zeta": np.zeros((2, model.n_zeta)), "qdot": np.zeros((2, model.n_q)),
+                      "tau": np.zeros((2, model.n_q)), "force": np.zeros((2, 6))}
         self._done = False
         self._renderer = None
 
@@ -205,11 +207,13 @@ class SlopeTrackingEnv(gym.Env):
         failed = run.status == RunStatus.DIVERGED or run.violation is not None
         t = run.failure.time_s if run.status == RunStatus.DIVERGED else min(run.next_step, plan.steps) * plan.period
         zeta, qdot = self._state()
-        self._tau_last[:] = np.nan_to_num(tau)
-        raw = self._observer.raw(t, zeta, qdot, self._tau_last, self._measured_force(t))
-        observation = np.clip(np.nan_to_num(raw, nan=0.0), self.layout.low, self.layout.high).astype(np.float32)
-        terms = reward_terms(raw[self.layout.slices["error"]], tau, self.torque_limits,
-                             self.true_contact(t, zeta, qdot, tau), self._episode_scenario.ground.friction, failed)
+        self._tau_last[:] = tau if np.isfinite(tau).all() else np.nan_to_num(tau)
+        measured = self._measured_force(t)
+        commanded, true = self._contact_pair(t, zeta, qdot, self._tau_last, measured)
+        raw = self._observer.raw(t, zeta, qdot, self._tau_last, measured, contact_row=commanded)
+        observation = self._observer.clip(raw)
+        terms = reward_terms(raw[self.layout.slices["error"]], tau, self.torque_limits, true,
+                             self._episode_scenario.ground.friction, failed)
         truncated = not failed and run.next_step > plan.steps
         self._done = failed or truncated
         cause = (str(run.failure.cause) if run.failure is not None else
@@ -218,15 +222,22 @@ class SlopeTrackingEnv(gym.Env):
                 ("completed" if truncated else "running"), "cause": cause}
         return observation, self.reward_weights.total(terms), failed, truncated, info
 
-    def true_contact(self, t: float, zeta, qdot, tau) -> np.ndarray:
-        """The contact row (:data:`~momaslope.sim.log_layout.CONTACT_COLUMNS`) at the end of a step at ``t``: the
-        state there under the last control period's τ + τ_dist and F_ext (held over its last plant step, at its
-        midpoint t − ½T_c/substeps)."""
+    def _contact_pair(self, t: float, zeta, qdot, tau, measured) -> tuple[np.ndarray, np.ndarray]:
+        """Two contact rows (:data:`~momaslope.sim.log_layout.CONTACT_COLUMNS`) at the end of a step at ``t``, in
+        one compiled call: the observed one (the commanded τ, the measured F_ext or none) and the true one (the
+        last control period's τ + τ_dist and F_ext, held over its last plant step: their values at its midpoint
+        t − ½T_c/substeps)."""
         held = max(t - 0.5 * self.plan.dt, 0.0)
         disturbances = self._setup.disturbances
-        total = np.asarray(tau, dtype=float) + disturbances.torque(held)
-        return self._setup.plant.compiled.contact_rows(np.asarray(zeta, float)[None], np.asarray(qdot, float)[None],
-                                                       total[None], disturbances.force(held)[None])[0]
+        pair = self._pair
+        pair["zeta"][:] = zeta
+        pair["qdot"][:] = qdot
+        pair["tau"][:] = tau
+        pair["tau"][1] += disturbances.torque(held)
+        pair["force"][0] = 0.0 if measured is None else measured
+        pair["force"][1] = disturbances.force(held)
+        rows = self._observer.contact(pair["zeta"], pair["qdot"], pair["tau"], pair["force"])
+        return rows[0], rows[1]
 
     # -- the episode as a run ----------------------------------------------------------------------------------
     def episode_result(self):
