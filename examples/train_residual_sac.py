@@ -96,10 +96,12 @@ def evaluate(model, args, out: Path) -> dict:
     return rows
 
 
-def plot(curve, path: Path, title: str) -> None:
+def plot(curve, rows: dict, path: Path, title: str) -> None:
+    """Left: the learning curve (episode return against env steps). Right: RMS and max position error of the ANFC
+    alone and with the learned residual on each evaluation seed (the numbers printed on the bars)."""
     from matplotlib.figure import Figure
-    figure = Figure(figsize=(6.4, 3.6), dpi=100)
-    axes = figure.add_subplot()
+    figure = Figure(figsize=(10.0, 3.8), dpi=100)
+    axes, bars = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1.4, 1.0]})
     if curve:
         steps, returns, _ = np.array(curve).T
         axes.plot(steps, returns, ".", alpha=0.5, label="episode return")
@@ -107,10 +109,26 @@ def plot(curve, path: Path, title: str) -> None:
             window = max(len(returns) // 10, 3)
             smooth = np.convolve(returns, np.ones(window) / window, mode="valid")
             axes.plot(steps[window - 1:], smooth, "-", label=f"running mean of {window}")
-        axes.legend()
+        axes.legend(fontsize=8)
     axes.set_xlabel("env steps (both copies)")
     axes.set_ylabel("episode return")
-    axes.set_title(title, fontsize=10)
+    axes.set_title(title, fontsize=9)
+    labels = list(rows)
+    seeds = [row["seed"] for row in rows[labels[0]]]
+    width = 0.8 / (2 * len(labels))
+    for j, label in enumerate(labels):
+        for k, key in enumerate(("rms_position_error_mm", "max_position_error_mm")):
+            values = [row[key] for row in rows[label]]
+            offset = (2 * j + k - len(labels) + 0.5) * width
+            drawn = bars.bar(np.arange(len(seeds)) + offset, values, width,
+                             label=f"{label}: {'RMS' if k == 0 else 'max'}", alpha=0.9 if k == 0 else 0.5,
+                             color=f"C{j}")
+            bars.bar_label(drawn, fmt="%.3g", fontsize=6, rotation=90, padding=2)
+    bars.set_xticks(np.arange(len(seeds)), [f"seed {seed}" for seed in seeds])
+    bars.set_ylabel("position error (mm), whole run")
+    bars.set_title("evaluation on the same seeds", fontsize=9)
+    bars.legend(fontsize=7)
+    bars.margins(y=0.25)
     figure.tight_layout()
     figure.savefig(path)
 
@@ -141,10 +159,10 @@ def main(argv=None) -> dict:
     (args.out / "residual_sac.json").write_text(json.dumps(summary, indent=2) + "\n")
     title = (f"SAC residual on the ANFC: {summary['env_steps']} steps of {args.period * 1e3:g} ms, "
              f"{wall / 60:.0f} min on {args.envs} copies")
-    plot(curve, args.out / "learning.png", title)
+    plot(curve, rows, args.out / "learning.png", title)
     if args.record:
         (ROOT / "benchmarks" / "results" / "residual_sac.json").write_text(json.dumps(summary, indent=2) + "\n")
-        plot(curve, ROOT / "docs" / "residual_sac.png", title)
+        plot(curve, rows, ROOT / "docs" / "residual_sac.png", title)
     for label, means in summary["mean"].items():
         print(label, {key: round(value, 4) for key, value in means.items()})
     return summary
