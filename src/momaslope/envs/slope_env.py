@@ -25,7 +25,7 @@ from ..sim.compiled_loop import CompiledLoopStepper
 from ..sim.loop import LoopPlan, LoopRun
 from ..sim.result import RunStatus
 from ..sim.run import make_plant, run_metadata
-from ..sim.scenario import Scenario, as_scenario, load_scenario
+from ..sim.scenario import Scenario, apply_overrides, as_scenario, load_scenario, scenario_from_dict
 from .observation import ObservationLayout, Observer, observation_names
 from .reward import RewardWeights, reward_terms
 
@@ -104,7 +104,6 @@ class SlopeTrackingEnv(gym.Env):
         base = (load_scenario(scenario, overrides=list(overrides)) if overrides and not isinstance(scenario, Scenario)
                 else as_scenario(scenario))
         if overrides and isinstance(scenario, Scenario):
-            from ..sim.scenario import apply_overrides, scenario_from_dict
             base = scenario_from_dict(apply_overrides(base.to_dict(), list(overrides)), source=base.name)
         if base.controller.name != base_controller:
             base = base.with_({"controller.name": base_controller})
