@@ -23,7 +23,7 @@ class EnvCheck:
     """What :func:`env_check` found.
 
     ``checker_error`` the assertion of ``check_env`` (None if it passed), ``checker_warnings`` its warnings;
-    ``steps`` the episode's env steps, ``status`` its end; ``max_error_difference`` the largest |Δe| (m, rad)
+    ``steps`` the episode's env steps, ``status`` its end; ``max_error_difference`` the largest absolute difference (m, rad)
     between the episode's and the run's logged errors; ``env_rate``, ``run_rate`` simulated seconds per wall
     second of the episode's steps and of the run (measured one after the other in this process);
     ``folder`` the episode's run folder if one was written.
@@ -42,7 +42,7 @@ class EnvCheck:
 
     @property
     def passed(self) -> bool:
-        """The checker passed without warnings and the episode equals the run (|Δe| ≤ 1e-9)."""
+        """The checker passed without warnings and the episode's errors equal the run's to 1e-9."""
         return (self.checker_error is None and not self.checker_warnings and self.max_error_difference <= 1e-9)
 
 

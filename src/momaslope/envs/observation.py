@@ -3,23 +3,21 @@
 One observation is a float32 vector of blocks, in this order (n arm joints; :func:`observation_names` spells
 every element):
 
-=============  ======  ==========================================================  =================================
-block          size    what                                                        bound (the element is clipped)
-=============  ======  ==========================================================  =================================
-``error``      6       e = x − x_d of eq. (11) (m, rad; Euler rows wrapped)        ±``limits.max_position_error_m``
-                                                                                    (a run stops there), ±π
-``error_rate`` 6       ė = Jq̇ − ẋ_d (m/s, rad/s; eq. 5)                            ±:data:`RATE_BOUND`
-``pose_d``     6       x_d (m, rad; eq. 2)                                         the reference's range ±1 m, ±π
-``velocity_d`` 6       ẋ_d (m/s, rad/s)                                            2·max|ẋ_d| + 1 along the reference
-``zeta``       n + 5   ζ = [x_m, y_m, φ_m, φ_L, φ_R, q] (m, rad), every angle      the platform's reference range
-                       wrapped to (−π, π] (M, V, G do not depend on the wheel      ±:data:`PLATFORM_MARGIN_M`, ±π
-                       angles, nor change with a turn of 2π)
-``qdot``       n + 2   q̇ (rad/s)                                                    ±:data:`RATE_BOUND`
-``contact``    7       the slope's normal forces [left, right, caster] / (m g),    ±:data:`NORMAL_BOUND`,
-                       μ_req [left, right], the ZMP margin (m), the force-angle    [0, :data:`DEMAND_BOUND`], ±1 m,
-                       measure / (m g)                                             ±:data:`NORMAL_BOUND`
-``time``       1       t / T                                                       [0, 1]
-=============  ======  ==========================================================  =================================
+* ``error`` (6): e = x − x_d of eq. (11) (m, rad; Euler rows wrapped), within ±``limits.max_position_error_m``
+  (a run stops there) and ±π;
+* ``error_rate`` (6): ė = Jq̇ − ẋ_d (m/s, rad/s; eq. 5), within ±:data:`RATE_BOUND`;
+* ``pose_d`` (6): x_d (m, rad; eq. 2), within the reference's range ±1 m, and ±π;
+* ``velocity_d`` (6): ẋ_d (m/s, rad/s), within 2·max|ẋ_d| + 1 along the reference;
+* ``zeta`` (n + 5): ζ = [x_m, y_m, φ_m, φ_L, φ_R, q] (m, rad), every angle wrapped to (−π, π] (M, V, G do not
+  depend on the wheel angles, nor change with a turn of 2π), the platform within its range along the reference
+  ±:data:`PLATFORM_MARGIN_M`;
+* ``qdot`` (n + 2): q̇ (rad/s), within ±:data:`RATE_BOUND`;
+* ``contact`` (7): the slope's normal forces [left, right, caster] / (m g) within ±:data:`NORMAL_BOUND`, μ_req
+  [left, right] within [0, :data:`DEMAND_BOUND`] (∞ when a wheel lifts: the bound), the ZMP margin (m) within
+  ±1 m, the force-angle measure / (m g) within ±:data:`NORMAL_BOUND`;
+* ``time`` (1): t / T, within [0, 1].
+
+Every element is clipped to its bound (a NaN of a failed run to 0).
 
 The contact block is what the controller could compute, not the truth: the contact picture
 (:func:`momaslope.model.contact.contact_forces`, compiled) at the measured (ζ, q̇) under the torque commanded

@@ -4,15 +4,15 @@ The reward of an env step is r = −Σ_k w_k·term_k over the terms, each evalua
 plant's true state and inputs (privileged: the disturbance torques and F_ext are included where the
 observation cannot include them):
 
-``position``     ‖e_p‖ (mm), e_p the position rows of eq. (11) at the end of the step
-``orientation``  ‖e_o‖ (deg), the Euler-angle rows of e (wrapped)
-``effort``       mean_i (τ_i / τ_limit,i)² of the torque applied over the step's last control period
-                 (dimensionless; τ_limit the robot's actuator limits)
-``contact``      how many contact conditions of ``[ground]`` are violated at the end of the step: a normal
-                 force ≤ 0 (lift-off, tip-over) at any of the three contacts, μ_req > μ at either wheel (0…5),
-                 from the contact picture under the last period's τ + τ_dist and F_ext
-``failure``      1 on the step that terminates the episode (a numerical failure or, with
-                 ``on_violation = "stop"``, a contact violation), else 0
+* ``position``: ‖e_p‖ (mm), e_p the position rows of eq. (11) at the end of the step;
+* ``orientation``: ‖e_o‖ (deg), the Euler-angle rows of e (wrapped);
+* ``effort``: mean_i (τ_i / τ_limit,i)² of the torque applied over the step's last control period
+  (dimensionless; τ_limit the robot's actuator limits);
+* ``contact``: how many contact conditions of ``[ground]`` are violated at the end of the step — a normal force
+  ≤ 0 (lift-off, tip-over) at any of the three contacts, μ_req > μ at either wheel (0 to 5) — from the contact
+  picture under the last period's τ + τ_dist and F_ext;
+* ``failure``: 1 on the step that terminates the episode (a numerical failure or, with ``on_violation =
+  "stop"``, a contact violation), else 0.
 
 With per-step rewards ≤ 0 an episode that ends early collects fewer penalties: ``failure`` is a one-off
 penalty against that; make ``w_failure`` at least the penalty of the steps the episode could still have run.
