@@ -58,9 +58,11 @@ def test_the_id_also_imports_the_module():
 @pytest.mark.parametrize("period", [1e-5, 1e-3])
 def test_a_zero_residual_episode_is_the_run_of_the_same_scenario_and_seed(period, tmp_path):
     """Every column of the log — errors, torques, the noise, the ANFC's signals, the contact picture — equal
-    to round-off, at one control period per env step and at 100."""
+    to round-off, at one control period per env step and at 100, in an episode after another one (the base
+    controller reset, not rebuilt)."""
     overrides = SHORT if period > 1e-5 else [*SHORT, "duration_s=0.002"]
     env = SlopeTrackingEnv("paper", overrides=overrides, control_period_s=period)
+    episode(env, lambda i: np.full(6, 0.5), seed=5)  # a first episode with a residual: the second starts afresh
     _, _, infos, (terminated, truncated) = episode(env, lambda _: np.zeros(6), seed=7)
     assert truncated and not terminated
     result = env.episode_result()

@@ -132,6 +132,7 @@ class SlopeTrackingEnv(gym.Env):
         self._observer = Observer(model, setup.reference.coefficients, setup.reference.step_s, self.layout,
                                   base.duration_s)
         self._seeded = False
+        self._controller = None
         self._setup = self._run = self._stepper = None
         self._episode_scenario = None
         self._tau_last = np.zeros(model.n_q)
@@ -167,7 +168,12 @@ class SlopeTrackingEnv(gym.Env):
         episode_seed = self._episode_seed(seed)
         self._seeded = True
         scenario = self.scenario if episode_seed == self.scenario.seed else self.scenario.with_(seed=episode_seed)
-        setup = build_run(scenario)
+        if self._controller is None:  # the first episode builds the base controller (its NFS design) ...
+            setup = build_run(scenario)
+            self._controller = setup.controller
+        else:  # ... later ones reset it (∫γ, the NFS's parameters, the multirate count) and rebuild the rest
+            self._controller.reset()
+            setup = build_run(scenario, controller=self._controller)
         plant = make_plant(setup)
         stepper = CompiledLoopStepper(plant, setup.controller, setup.reference, setup.disturbances, self.plan,
                                       setup.settings, measures_force=scenario.controller.measured_force)
