@@ -163,6 +163,9 @@ class SlopeTrackingEnv(gym.Env):
         return int(self.np_random.integers(0, 2**63 - 1))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode at the scenario's start: ``seed`` is its scenario seed (every random draw of the run;
+        the class docstring says what None means); ``options`` is not used. Returns (observation, info) with
+        ``info`` = {"t", "seed", "status", "cause"}."""
         first = not self._seeded
         super().reset(seed=seed if seed is not None else (int(self.scenario.seed) if first else None))
         episode_seed = self._episode_seed(seed)
@@ -198,6 +201,19 @@ class SlopeTrackingEnv(gym.Env):
         return self._setup.disturbances.force(t) if self._episode_scenario.controller.measured_force else None
 
     def step(self, action):
+        """Run the next K control periods with ``action`` held (the compiled loop, the base law inside).
+
+        Returns (observation, reward, terminated, truncated, info): the observation at the end of the step
+        (:mod:`.observation`), r = −Σ w_k·term_k (:mod:`.reward`), whether a failure condition ended the episode,
+        whether it reached the duration, and ``info`` = {"t" (s), "reward_terms", "status", "cause"}.
+
+        Raises
+        ------
+        ValueError
+            If ``action`` is not n+2 finite numbers.
+        RuntimeError
+            If no episode is running (call :meth:`reset`).
+        """
         if self._run is None or self._done:
             raise RuntimeError("SlopeTrackingEnv.step: call reset() first (the episode has ended)")
         stepper, run, plan = self._stepper, self._run, self.plan
