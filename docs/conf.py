@@ -91,7 +91,7 @@ nitpick_ignore_regex = [
     # NumPy and SciPy
     (r"py:.*", r"(np|numpy|scipy)(\..*)?|ndarray|ArrayLike|NDArray"),
     # pydantic (Scenario is a pydantic model), Pinocchio, MuJoCo, Dask/distributed, click, matplotlib
-    (r"py:.*", r"(pydantic|annotated_types|pinocchio|pin|mujoco|distributed|dask|click|matplotlib)(\..*)?"),
+    (r"py:.*", r"(pydantic|annotated_types|pinocchio|pin|mujoco|distributed|dask|click|matplotlib|gymnasium)(\..*)?"),
     (r"py:.*", r"(BaseModel|ConfigDict|FieldInfo|Client|LocalCluster|Figure|Axes)"),
 ]
 nitpicky = True

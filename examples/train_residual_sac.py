@@ -7,7 +7,7 @@ Not run when the site is built (it trains for up to 30 minutes on 2 cores): run 
 ``--help`` for the budget, the env step and the seeds.
 
 A SAC policy (stable-baselines3) learns a residual torque on top of the ANFC in the paper's scenario
-(:class:`momaslope.envs.SlopeTrackingEnv`, ``action="residual"``, one env step every 5 ms = 500 control
+(:class:`momaslope.envs.slope_env.SlopeTrackingEnv`, ``action="residual"``, one env step every 5 ms = 500 control
 periods, the residual at most 5 % of each actuator's limit), on two copies of the env in two processes for a
 wall-clock budget. Then the policy and the ANFC alone (a zero residual: ``momaslope run`` of the same
 scenario, to round-off) run the whole 12 s on the same evaluation seeds, each written as a run folder; the

@@ -1,6 +1,6 @@
 """The Gymnasium environment (needs the ``rl`` extra): learning controllers on the same plant, judged by the same metrics.
 
-Importing this package registers :class:`SlopeTrackingEnv` with Gymnasium as :data:`ENV_ID`, so that
+Importing this package registers :class:`~momaslope.envs.slope_env.SlopeTrackingEnv` with Gymnasium as ``ENV_ID``, so that
 ``gymnasium.make("momaslope/SlopeTracking-v0", scenario="paper")`` works after ``import momaslope.envs`` (or,
 without the import, ``gymnasium.make("momaslope.envs:momaslope/SlopeTracking-v0")``: Gymnasium ≥ 1.0 imports
 the module before the id; it no longer reads plugin entry points). ``gymnasium.make_vec(ENV_ID, num_envs=N,
@@ -27,7 +27,7 @@ ENV_ID = "momaslope/SlopeTracking-v0"
 
 
 def register_envs() -> None:
-    """Register :data:`ENV_ID` with Gymnasium (idempotent; done when this package is imported)."""
+    """Register ``ENV_ID`` with Gymnasium (idempotent; done when this package is imported)."""
     if ENV_ID not in _gym.registry:
         _gym.register(id=ENV_ID, entry_point="momaslope.envs.slope_env:SlopeTrackingEnv", disable_env_checker=False)
 

@@ -1,4 +1,4 @@
-"""What :class:`~momaslope.envs.SlopeTrackingEnv` observes, and how each element is bounded.
+"""What :class:`~momaslope.envs.slope_env.SlopeTrackingEnv` observes, and how each element is bounded.
 
 One observation is a float32 vector of blocks, in this order (n arm joints; :func:`observation_names` spells
 every element):
@@ -144,7 +144,7 @@ class Observer:
 
     def contact(self, zeta: np.ndarray, qdot: np.ndarray, tau: np.ndarray, f_ext: np.ndarray) -> np.ndarray:
         """Contact rows (:data:`~momaslope.sim.log_layout.CONTACT_COLUMNS`) of K pictures in one call of the
-        compiled kernel (:func:`momaslope.model.compiled.contact_rows`; its checked wrapper costs more than the
+        compiled kernel (``contact_rows`` of :mod:`momaslope.model.compiled.contact`; its checked wrapper costs more than the
         kernel): ``zeta`` (K, n+5), ``qdot``, ``tau`` (K, n+2), ``f_ext`` (K, 6), C-contiguous float64."""
         out = np.empty((zeta.shape[0], CONTACT_ROW_SIZE))
         contact_rows(self._params, self._work, zeta, qdot, tau, f_ext, self._contact_scratch, out)

@@ -1,4 +1,4 @@
-"""A policy trained on :class:`~momaslope.envs.SlopeTrackingEnv` as a controller of a run: through the plugin
+"""A policy trained on :class:`~momaslope.envs.slope_env.SlopeTrackingEnv` as a controller of a run: through the plugin
 controller (``[controller] name = "plugin"``), so ``run``, ``compare`` and ``benchmark`` take it.
 
 :class:`PolicyController` follows :class:`~momaslope.control.protocol.Controller`: every K control periods
@@ -86,7 +86,7 @@ def policy_controller(setup, policy: Callable, *, action: str = "residual", base
                       control_period_s: float | None = None, residual_scale: float = 0.1) -> PolicyController:
     """The :class:`PolicyController` of a plugin factory: ``setup`` the run's
     :class:`~momaslope.control.registry.ControllerSetup` (its scenario), ``policy`` observation ↦ action, and the
-    env's arguments the policy was trained with (:class:`~momaslope.envs.SlopeTrackingEnv`).
+    env's arguments the policy was trained with (:class:`~momaslope.envs.slope_env.SlopeTrackingEnv`).
 
     Raises
     ------

@@ -1,4 +1,4 @@
-"""The reward of :class:`~momaslope.envs.SlopeTrackingEnv`: documented terms, weights as arguments.
+"""The reward of :class:`~momaslope.envs.slope_env.SlopeTrackingEnv`: documented terms, weights as arguments.
 
 The reward of an env step is r = −Σ_k w_k·term_k over the terms, each evaluated at the end of the step, at the
 plant's true state and inputs (privileged: the disturbance torques and F_ext are included where the

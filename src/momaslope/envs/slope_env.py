@@ -70,7 +70,7 @@ class SlopeTrackingEnv(gym.Env):
     action : ``"residual"`` (default): the action a ∈ [−1, 1]^(n+2) adds ``residual_scale``·a∘τ_limit (N·m) to the
         base controller's torque; ``"torque"``: τ = a∘τ_limit is the whole torque (the base controller's law still
         runs inside, unapplied: the log's controller signals are its, the applied τ is the action's). Actions are
-        clipped to [−1, 1]; τ_limit are the robot's actuator limits (:attr:`torque_limits`).
+        clipped to [−1, 1]; τ_limit are the robot's actuator limits (``torque_limits``).
     base_controller : the registry name of the controller inside (``controller.name``; one with a compiled law:
         anfc, pid, sliding-mode, computed-torque).
     control_period_s : the env step (s), a whole number K of the scenario's control period (default: one control

@@ -67,7 +67,7 @@ def run_to_folder(scenario: Scenario, out_dir: str | Path, *, figures: bool = Tr
 
 def result_to_folder(scenario: Scenario, setup, result: Result, out_dir: str | Path, *, figures: bool = True,
                      controller_label: str | None = None) -> RunReport:
-    """Write a run made elsewhere (an episode of :class:`momaslope.envs.SlopeTrackingEnv`) as
+    """Write a run made elsewhere (an episode of :class:`momaslope.envs.slope_env.SlopeTrackingEnv`) as
     :func:`run_to_folder` writes its own: ``scenario.toml`` (``scenario``, the episode's), ``timeseries.csv``,
     ``metrics.json`` with the same keys, the figures. ``setup`` is the run's
     :class:`~momaslope.sim.build.RunSetup`; ``controller_label`` replaces the metrics' ``controller``.

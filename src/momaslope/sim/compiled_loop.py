@@ -372,7 +372,7 @@ class CompiledLoopStepper:
         self._derive_arrays = None
         self._derive_work = make_law_workspace(model.n_q, m, self.law.nfs_centers.shape[2], with_parts=True)
         #: τ applied = applied[0] ∘ τ_law + applied[1] (N·m), read at every call of :meth:`advance`: ``[1, 0]``
-        #: for a run; :class:`momaslope.envs.SlopeTrackingEnv` writes its action here between env steps.
+        #: for a run; :class:`momaslope.envs.slope_env.SlopeTrackingEnv` writes its action here between env steps.
         self.applied = np.vstack([np.ones(model.n_q), np.zeros(model.n_q)])
 
     def _measured_force(self, t):

@@ -109,9 +109,9 @@ class LoopRun:
     """One run of :func:`run_loop`, advanced in pieces: :meth:`advance_to` a control step (as often as wanted,
     chunk by chunk as ``stepper.chunk_steps`` says), then :meth:`result` once.
 
-    :func:`run_loop` advances it to the end in one call; :class:`momaslope.envs.SlopeTrackingEnv` one env step
+    :func:`run_loop` advances it to the end in one call; :class:`momaslope.envs.slope_env.SlopeTrackingEnv` one env step
     per call, so both end in the same log, failure capture and Result. ``log`` holds the rows written so far
-    (their derived columns only after :meth:`complete`); ``running`` is False once the run failed, stopped on a
+    (their derived columns only after :meth:`Stepper.complete`); ``running`` is False once the run failed, stopped on a
     contact violation or reached its final sample; ``next_step`` is the first control step not yet run.
     """
 

@@ -175,7 +175,7 @@ def render_video(frames: AnimationFrames, model: SlopeModel, path: str | Path, *
     """Draw the scene of ``frames`` with Matplotlib into an MP4 (ffmpeg of ``imageio-ffmpeg``) or a GIF.
 
     The format follows the suffix of ``path`` (``.mp4`` or ``.gif``); ``fps`` frames per second; the scene is
-    :class:`VideoCanvas`'s (a URDF arm's meshes as their convex hulls with ``meshes``).
+    :class:`~momaslope.viz.video.VideoCanvas`'s (a URDF arm's meshes as their convex hulls with ``meshes``).
     """
     import matplotlib
     from matplotlib import animation as mpl_animation
