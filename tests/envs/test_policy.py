@@ -61,3 +61,14 @@ def test_a_policy_in_run_is_the_policy_in_the_env(tmp_path):
                  "--out", str(tmp_path / "run"), *sum((["--set", item] for item in [
                      *OVERRIDES, 'controller.name="plugin"', f'controller.plugin="{path}:factory"']), [])]) == 0
     assert (tmp_path / "run" / "metrics.json").is_file()
+
+
+def test_compare_takes_the_policy_next_to_the_anfc(tmp_path, capsys):
+    path, _ = write_plugin(tmp_path)
+    (tmp_path / "scenario.toml").write_text(f'base = "paper"\nname = "paper-policy"\nduration_s = 0.002\n'
+                                            f'[controller]\nname = "plugin"\nplugin = "{path.name}:factory"\n')
+    status = main(["compare", str(tmp_path / "scenario.toml"), "--controllers", "anfc,plugin", "--workers", "0",
+                   "--no-progress", "--out", str(tmp_path / "out")])
+    assert status == 0, capsys.readouterr().err
+    out = capsys.readouterr().out
+    assert "plugin" in out and out.count("completed") == 2
