@@ -1,5 +1,5 @@
 """A policy trained on :class:`~momaslope.envs.slope_env.SlopeTrackingEnv` as a controller of a run: through the plugin
-controller (``[controller] name = "plugin"``), so ``run``, ``compare`` and ``benchmark`` take it.
+controller (``[controller] name = "plugin"``), so ``run`` and ``compare`` take it.
 
 :class:`PolicyController` follows :class:`~momaslope.control.protocol.Controller`: every K control periods
 (the env step it was trained with) it builds the env's observation from what it measures (ζ, q̇, the reference,
