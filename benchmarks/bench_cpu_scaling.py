@@ -26,7 +26,7 @@ import time
 import numpy as np
 from numba import njit
 
-@njit(cache=True)
+@njit
 def work(n):
     total = 0.0
     for i in range(n):
