@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast fuzz bench bench-run clean docs docs-check
+.PHONY: demo test test-fast test-training fuzz bench bench-run clean docs docs-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,13 +17,19 @@ demo: $(STAMP)
 	$(BIN)/momaslope check-model pioneer3dx-powercube4 --slope 30
 	$(BIN)/momaslope run paper --out runs/paper --animate
 
+# (tests/envs/test_training_example.py needs stable-baselines3 and PyTorch, which no extra installs: make test-training)
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs
+	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs --ignore=tests/envs/test_training_example.py
 
 # Everything but the tests marked slow (compilation in a subprocess, clusters, browsers, signals, long runs, and the
 # ones tests/slow_tests.txt lists: measured over 1 s); about a minute on 2 cores.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs -m "not slow"
+	$(BIN)/python -m pytest -n 2 -q --ignore=tests/docs --ignore=tests/envs/test_training_example.py -m "not slow"
+
+# The SAC training example's test (examples/train_residual_sac.py, a few hundred steps): installs stable-baselines3.
+test-training: $(STAMP)
+	$(BIN)/python -m pip install --quiet stable-baselines3
+	$(BIN)/python -m pytest -q tests/envs/test_training_example.py
 
 # Many more generated bad inputs than CI runs (FUZZ_EXAMPLES per property test; README "Bad input, limits, interruptions").
 FUZZ_EXAMPLES ?= 1000

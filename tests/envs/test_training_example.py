@@ -9,8 +9,12 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("gymnasium")
-pytest.importorskip("stable_baselines3")
+# Needs stable-baselines3 (and with it PyTorch), which no extra installs: `make test-training` installs it and runs
+# this file; `make test` leaves the file out by name (Makefile), so it is never skipped silently.
+try:
+    import stable_baselines3  # noqa: F401
+except ImportError:  # pragma: no cover - a clear failure, not a skip
+    pytest.fail("the training example's test needs stable-baselines3: run `make test-training`", pytrace=False)
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_residual_sac.py"
 
