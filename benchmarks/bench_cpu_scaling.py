@@ -5,8 +5,8 @@ Run: `.venv/bin/python benchmarks/bench_cpu_scaling.py [--repeats N]`. Writes be
 virtual machine whose two CPUs are hyper-threads of one core (or share a quota) the figure is well below 2, and
 the batch speed-up of ``bench_overhead.py`` is bounded by it.
 
-The work is a Numba loop of sines (no memory traffic, no library threads), each process timing itself; the
-best of ``--repeats`` for each case.
+The work is a Numba loop of sines (no memory traffic, no library threads), compiled in each process before it
+starts its clock, each process timing itself; the best of ``--repeats`` for each case.
 """
 
 from __future__ import annotations
@@ -51,7 +51,6 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     load_start = os.getloadavg()[0]
-    _processes(1)  # compile into the cache
     alone = min(_processes(1)[0] for _ in range(args.repeats))
     together = min(max(_processes(2)) for _ in range(args.repeats))
     report = {"machine": machine(), "commit": commit(), "cpus": os.cpu_count(), "load_average_start": load_start,
