@@ -124,7 +124,7 @@ def paper_runs() -> dict:
             cpu = time.process_time()
             result = run_scenario(scenario, setup=setup)
             cpu = time.process_time() - cpu - result.compile_time_s
-            position = 1e3 * np.linalg.norm(result.block("e_", ["p_x", "p_y", "p_z"]), axis=1)
+            position = 1e3 * np.linalg.norm(result.get("error")[:, :3], axis=1)  # e_p (m → mm)
             runs[f"{controller}, {method}"] = {
                 "status": str(result.status), "wall_time_s": result.wall_time_s, "cpu_time_s": cpu,
                 "real_time_factor": result.real_time_factor,

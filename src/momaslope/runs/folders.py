@@ -15,6 +15,7 @@ import math
 import os
 import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,23 @@ class OutputFolder:
         """Remove the staging folder and release the lock (the folder's other files are untouched)."""
         shutil.rmtree(self.staging, ignore_errors=True)
         self.lock.release()
+
+    @contextmanager
+    def staged(self):
+        """Write into the staging area within the block (which ends with :meth:`commit`); on any error the
+        staging is discarded, so nothing the folder held is changed, and an OSError becomes one that names the
+        folder (:class:`FolderBusy` passes as it is)."""
+        try:
+            yield self
+        except OSError as exc:  # e.g. the disk filled while writing
+            self.discard()
+            if isinstance(exc, FolderBusy):
+                raise
+            raise OSError(f"output folder {self.path}: cannot be written ({exc.strerror or exc}); "
+                          f"nothing was changed in it") from None
+        except BaseException:
+            self.discard()
+            raise
 
 
 def write_timeseries(path: Path, result: Result) -> None:

@@ -17,7 +17,7 @@ from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.result import Result, RunStatus
 from ..analysis.contact import contact_metrics
 from ..analysis.metrics import compute_metrics
-from .folders import METRICS, SCENARIO, TIMESERIES, FolderBusy, OutputFolder, write_metrics, write_timeseries
+from .folders import METRICS, SCENARIO, TIMESERIES, OutputFolder, write_metrics, write_timeseries
 
 __all__ = ["RunReport", "run_to_folder", "result_to_folder", "scenario_metrics", "controlled_condition"]
 
@@ -84,7 +84,7 @@ def result_to_folder(scenario: Scenario, setup, result: Result, out_dir: str | P
 def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool,
                  controller_label: str | None = None) -> RunReport:
     """scenario.toml, then ``run()`` (the Result), then its time series, metrics and figures, staged in ``folder``."""
-    try:
+    with folder.staged():  # any error: nothing of this run is left in the folder
         folder.file(SCENARIO).write_text(scenario_to_toml(scenario))
         result = run()
         metrics = scenario_metrics(scenario, result, torque_limits=setup.robot.torque_limits,
@@ -103,15 +103,6 @@ def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figure
                      title=f"{scenario.name} / {controller_label or scenario.controller.name}", events=events,
                      friction=scenario.ground.friction)
         files = folder.commit()
-    except OSError as exc:  # e.g. the disk filled while writing: nothing of this run is left in the folder
-        folder.discard()
-        if isinstance(exc, FolderBusy):
-            raise
-        raise OSError(f"output folder {folder.path}: cannot be written ({exc.strerror or exc}); "
-                      f"nothing was changed in it") from None
-    except BaseException:
-        folder.discard()
-        raise
     return RunReport(result=result, metrics=metrics, files=files, folder=folder.path)
 
 

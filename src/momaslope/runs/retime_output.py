@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.scenario import Scenario, scenario_to_toml
-from .folders import SCENARIO, FolderBusy, OutputFolder, write_metrics
+from .folders import SCENARIO, OutputFolder, write_metrics
 from .retime import STANDING, RetimeReport, retime
 
 __all__ = ["retime_to_folder", "plot_retime", "RETIME_JSON", "RETIME_PNG"]
@@ -34,21 +34,12 @@ def retime_to_folder(scenario: Scenario | str, out_dir: str | Path, *, figures: 
     """
     report = retime(scenario, **options)
     folder = OutputFolder(out_dir)
-    try:
+    with folder.staged():
         folder.file(SCENARIO).write_text(scenario_to_toml(report.scenario))
         write_metrics(folder.file(RETIME_JSON), report.summary())
         if figures:
             plot_retime(folder.file(RETIME_PNG), report)
         files = folder.commit()
-    except OSError as exc:
-        folder.discard()
-        if isinstance(exc, FolderBusy):
-            raise
-        raise OSError(f"output folder {folder.path}: cannot be written ({exc.strerror or exc}); nothing was changed "
-                      f"in it") from None
-    except BaseException:
-        folder.discard()
-        raise
     return report, files
 
 

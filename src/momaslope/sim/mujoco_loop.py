@@ -26,6 +26,7 @@ from ..control.law import NFS_ADAPT, NFS_HOLD_WITHOUT_CHI
 from ..errors import SimulationDiverged
 from ..mujoco.kernels import external_wrench_into, measure_into, wheel_contact_points_into, wheel_slip_into
 from .disturbances import disturbance_at
+from .compiled_loop import _finite  # the one finiteness kernel of the compiled loops
 from .law_stepper import CompiledLawStepper, law_period
 from .log_layout import RunLog
 
@@ -47,14 +48,6 @@ class PeriodPlan(NamedTuple):
     substeps: int
     update_every: int
     first_call: int
-
-
-@kernel
-def _finite(values):
-    for i in range(values.shape[0]):
-        if not np.isfinite(values[i]):
-            return False
-    return True
 
 
 @kernel
