@@ -10,6 +10,8 @@ Run: `.venv/bin/python benchmarks/bench_speed.py [--before PATH] [--skip-full]`.
    RMS and max position error.
 4. With ``--before PATH`` (a checkout of an earlier commit's ``src``): the same paper run with that code in
    a subprocess, for a before/after figure, and both codes' first-run compile time with an empty Numba cache.
+   (The changelog's kernels entry reads the comparison recorded at 7462926 from ``speed_before_after.json``,
+   so that re-measuring without ``--before`` leaves that history in place.)
 
 Wall time and process CPU time are both reported: the machine is shared, and CPU time is what the code
 costs when other processes compete for the two cores.
