@@ -16,7 +16,7 @@ import importlib
 __all__ = ["MissingExtra", "EXTRAS", "require"]
 
 #: Each extra and the modules it provides.
-EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed"), "viz": ("meshcat", "imageio_ffmpeg"),
+EXTRAS = {"mujoco": ("mujoco",), "batch": ("dask", "distributed", "threadpoolctl"), "viz": ("meshcat", "imageio_ffmpeg"),
           "retime": ("toppra",), "rl": ("gymnasium",)}
 
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from momaslope.runs.batch import (ERROR, HASH_FILE, MIN_TASKS_PER_WORKER, TASK_TARGET_S, TIMING_KEYS, RunTask,
-                                  group_tasks, is_complete, open_client, register_warm_up, run_batch, scenario_hash)
+                                  START_METHOD_KEY, group_tasks, is_complete, local_start_method, open_client,
+                                  register_warm_up, run_batch, scenario_hash)
 from momaslope.sim.engine import EngineChoice
 from momaslope.sim.resources import estimate_resources
 from momaslope.runs.montecarlo import STATISTICS, aggregate, montecarlo
@@ -123,6 +124,30 @@ def test_short_runs_share_a_task_and_long_runs_have_their_own(tmp_path):
 def client():
     with open_client(workers=2) as client:
         yield client
+
+
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+    return sorted({pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"})
+
+
+def test_local_workers_are_forked_with_one_blas_thread_and_this_process_gets_its_pools_back(client):
+    # forked (Linux): a worker inherits this process's BLAS pools, which must be cut to one thread (two spin
+    # beside the other worker); the limit is held while the cluster lives, so this process has it too
+    assert local_start_method() == "fork"
+    import dask
+    assert dask.config.get(START_METHOD_KEY) == "fork"
+    assert list(client.run(_blas_threads).values()) == [[1], [1]]
+    assert _blas_threads() == [1]
+    with dask.config.set({START_METHOD_KEY: "forkserver"}):
+        assert local_start_method() == "forkserver"                        # a user's explicit choice is kept
+
+
+def test_the_blas_limit_ends_with_the_cluster():
+    before = _blas_threads()
+    with open_client(workers=1) as one:
+        assert list(one.run(_blas_threads).values()) == [[1]] and _blas_threads() == [1]
+    assert _blas_threads() == before
 
 
 @pytest.mark.slow

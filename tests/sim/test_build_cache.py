@@ -54,6 +54,10 @@ def test_the_seed_shares_the_model_and_the_slope_does_not(fresh_cache):
     two = build_run(load_scenario("paper", overrides=SHORT + ["seed=2"]))
     assert two.plant is one.plant and two.trajectory is one.trajectory and two.reference is one.reference
     assert two.controller is not one.controller and two.disturbances is not one.disturbances
+    # the designed NFS is shared (designed once), the ANFC adapts its own copy of it
+    assert two.controller.nfs is not one.controller.nfs
+    np.testing.assert_array_equal(two.controller.nfs.weights, one.controller.nfs.weights)
+    assert fresh_cache.misses["nfs_design"] == 1 and fresh_cache.hits["nfs_design"] == 1
     steeper = build_run(load_scenario("paper", overrides=SHORT + ["slope_deg=20"]))
     assert steeper.plant is not one.plant and steeper.plant.slope_deg == 20.0
     payload = build_run(load_scenario("paper", overrides=SHORT + ["payload.mass_kg=1.0"]))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -154,6 +155,13 @@ class NFSDesignInputs:
     sigma_floor: float = 1e-6
     min_span: float = 1e-3
     width_scale: float = 3.0
+
+    @cached_property
+    def system(self) -> NeuralFuzzySystem:
+        """:func:`design_nfs` of these inputs, made once: the build cache keeps the inputs between the runs of a
+        batch (the least-squares fit of eq. (16)'s weights was ~60 ms of every ANFC run's build), and the ANFC
+        adapts a copy, so this one is never changed."""
+        return design_nfs(self)
 
 
 def design_nfs(inputs: NFSDesignInputs) -> NeuralFuzzySystem:

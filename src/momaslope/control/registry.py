@@ -82,9 +82,8 @@ def _shared(setup: ControllerSetup) -> dict:
 
 def _anfc(setup: ControllerSetup):
     from .anfc import ANFC
-    from .design import design_nfs
     options = setup.options.anfc
-    return ANFC(setup.plant, nfs=design_nfs(setup.nfs), k_i=setup.k_i, k_eps=setup.k_eps,
+    return ANFC(setup.plant, nfs=setup.nfs.system, k_i=setup.k_i, k_eps=setup.k_eps,
                 boundary_layer=setup.boundary_layer, gamma_w=options.gamma_w, gamma_center=options.gamma_center,
                 gamma_sigma=options.gamma_sigma, inputs=tuple(options.inputs), update_every=setup.update_every,
                 **_shared(setup))

@@ -293,6 +293,26 @@ def register_warm_up(client) -> dict:
     return client.run(_warm_up_seconds)
 
 
+#: The Dask configuration key of how a nanny starts its worker process.
+START_METHOD_KEY = "distributed.worker.multiprocessing-method"
+
+
+def local_start_method() -> str:
+    """How the local cluster's nannies start their workers: ``"fork"`` where the platform forks safely (Linux:
+    a forked worker starts in ~0.1 s and inherits this process's imports, a spawned one re-imports Dask and
+    momaslope, ~1 s per batch on 2 cores, measured in benchmarks/bench_overhead.py), else Dask's own setting.
+    A user's explicit ``distributed.worker.multiprocessing-method`` other than Dask's default ``"spawn"`` is
+    kept."""
+    import multiprocessing
+    import sys
+
+    import dask
+    configured = dask.config.get(START_METHOD_KEY, default="spawn")
+    if configured != "spawn" or sys.platform == "darwin" or "fork" not in multiprocessing.get_all_start_methods():
+        return configured
+    return "fork"
+
+
 @contextlib.contextmanager
 def open_client(*, workers: int | None = None, scheduler: str | None = None, warm_up: bool = False,
                 timeout_s: float = 10.0):
@@ -318,27 +338,38 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     import logging
 
     require("batch", "a Dask cluster (--workers N or --scheduler)")
+    import dask
     from distributed import Client, LocalCluster
     cluster = None
-    try:
-        if scheduler is not None:
-            client = Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
-        else:
-            from dask.system import CPU_COUNT
-            cluster = LocalCluster(n_workers=workers or CPU_COUNT, threads_per_worker=1, processes=True,
-                                   dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
-            client = Client(cluster, set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        if cluster is not None:
-            cluster.close()
-        where = f"scheduler {scheduler}" if scheduler is not None else "local cluster"
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ClusterError(f"{where}: cannot connect ({message})") from None
-    try:
-        if warm_up:
-            register_warm_up(client)
-        yield client
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with contextlib.ExitStack() as stack:
+        try:
+            if scheduler is not None:
+                client = Client(scheduler, timeout=f"{timeout_s}s", set_as_default=False)
+            else:
+                from dask.system import CPU_COUNT
+                # held while the cluster lives: a worker the nanny restarts starts the same way
+                method = local_start_method()
+                stack.enter_context(dask.config.set({START_METHOD_KEY: method}))
+                if method == "fork":
+                    # a forked worker inherits this process's BLAS pools, which Dask's spawn would have limited
+                    # to one thread (distributed.nanny.pre-spawn-environ): with two, each worker's pool spins
+                    # beside the other worker (runs ~1.5x slower on 2 cores, measured); our matrices are tiny
+                    from threadpoolctl import threadpool_limits
+                    stack.enter_context(threadpool_limits(limits=1, user_api="blas"))
+                cluster = LocalCluster(n_workers=workers or CPU_COUNT, threads_per_worker=1, processes=True,
+                                       dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
+                client = Client(cluster, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            if cluster is not None:
+                cluster.close()
+            where = f"scheduler {scheduler}" if scheduler is not None else "local cluster"
+            message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ClusterError(f"{where}: cannot connect ({message})") from None
+        try:
+            if warm_up:
+                register_warm_up(client)
+            yield client
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
