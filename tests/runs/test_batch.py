@@ -4,13 +4,15 @@ whatever the finishing order."""
 
 import json
 import math
+import sys
+import threading
 
 import numpy as np
 import pytest
 
 from momaslope.runs.batch import (ERROR, HASH_FILE, MIN_TASKS_PER_WORKER, TASK_TARGET_S, TIMING_KEYS, RunTask,
-                                  START_METHOD_KEY, group_tasks, is_complete, local_start_method, open_client,
-                                  register_warm_up, run_batch, scenario_hash)
+                                  START_METHOD_KEY, group_tasks, import_in_background, is_complete,
+                                  local_start_method, open_client, register_warm_up, run_batch, scenario_hash)
 from momaslope.sim.engine import EngineChoice
 from momaslope.sim.resources import estimate_resources
 from momaslope.runs.montecarlo import STATISTICS, aggregate, montecarlo
@@ -141,6 +143,23 @@ def test_local_workers_are_forked_with_one_blas_thread_and_this_process_gets_its
     assert _blas_threads() == [1]
     with dask.config.set({START_METHOD_KEY: "forkserver"}):
         assert local_start_method() == "forkserver"                        # a user's explicit choice is kept
+
+
+def _imported_by_prefetch(tmp_path, monkeypatch, client, name):
+    (tmp_path / f"{name}.py").write_text("LOADED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    run_batch([RunTask(_paper(), tmp_path / "run")], client=client, prefetch=name)
+    for thread in threading.enumerate():
+        if thread.name == f"import {name}":
+            thread.join(10)
+    return name in sys.modules
+
+
+def test_a_batch_on_a_cluster_imports_the_prefetched_module_while_it_runs(client, tmp_path, monkeypatch):
+    assert _imported_by_prefetch(tmp_path, monkeypatch, client, "momaslope_prefetch_probe_a")
+    assert not _imported_by_prefetch(tmp_path, monkeypatch, None, "momaslope_prefetch_probe_b")  # in-process: no
+    import_in_background("momaslope_no_such_module").join(10)      # a failing import is left to the real one
+    assert "momaslope_no_such_module" not in sys.modules
 
 
 def test_the_blas_limit_ends_with_the_cluster():

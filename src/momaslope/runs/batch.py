@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib
 import json
 import os
+import threading
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -172,6 +174,22 @@ def group_tasks(pending: list[int], tasks: list[RunTask], workers: int, *,
     return groups
 
 
+#: The module of a batch's figures: imported in the background while a cluster runs the batch (``prefetch``).
+BATCH_PLOTS = "momaslope.analysis.batch_plots"
+
+
+def import_in_background(module: str) -> threading.Thread:
+    """Import ``module`` in a daemon thread and return it. An import error is left for the real import in
+    the caller's thread to raise (with its message where the user sees it)."""
+
+    def load():
+        with contextlib.suppress(Exception):
+            importlib.import_module(module)
+    thread = threading.Thread(target=load, name=f"import {module}", daemon=True)
+    thread.start()
+    return thread
+
+
 def _resumed(task: RunTask, index: int) -> RunOutcome | None:
     if not is_complete(task.folder, scenario_hash(task.scenario)):
         return None
@@ -185,7 +203,7 @@ def _resumed(task: RunTask, index: int) -> RunOutcome | None:
 
 
 def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_result=None,
-              keep_results: bool = False, progress_for=None) -> list[RunOutcome]:
+              keep_results: bool = False, progress_for=None, prefetch: str | None = None) -> list[RunOutcome]:
     """Run every task and return their outcomes in the order of ``tasks``.
 
     Parameters
@@ -206,6 +224,10 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
         only: it holds the whole time series).
     progress_for
         Without a client only: ``progress_for(index)`` returns the progress callback of that run (or ``None``).
+    prefetch
+        With a client only: a module this process imports in a background thread while the cluster runs
+        the batch (:func:`import_in_background`), e.g. the figures' plotting module, ~1 s that this process
+        would otherwise spend after the runs.
 
     Without a client, a run interrupted by a signal (status ``interrupted``) ends the batch: the outcomes
     returned are those that ran, in task order. With a client, a signal in this process cancels the tasks.
@@ -232,6 +254,8 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
                 break
     elif pending:
         from distributed import as_completed
+        if prefetch is not None:
+            import_in_background(prefetch)
         batch = uuid.uuid4().hex[:8]
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         # absolute folders: a worker elsewhere resolves a relative path against its own directory

@@ -26,7 +26,7 @@ from .._validation import first_error, read_toml_document
 from ..control.registry import controller_names
 from ..errors import ScenarioError
 from ..sim.scenario import Scenario, as_scenario, parse_value, scenario_to_toml
-from .batch import RunTask
+from .batch import BATCH_PLOTS, RunTask
 from .folders import SCENARIO, write_metrics, write_text_atomic
 from .montecarlo import RUNS_CSV, aggregate, folder_part, run_labelled, without_metrics, write_csv
 
@@ -331,7 +331,8 @@ def benchmark(scenario: Scenario | str | Path, *, seeds: Sequence[int], out_dir:
                      out_dir / folder_part(variant.label) / folder_part(condition.name) / f"seed-{seed}"))
             for variant in variants for condition in conditions for seed in seeds]
     group_keys = ["controller", "condition"]
-    rows, _ = run_labelled(plan, out_dir, group_keys, client=client, resume=resume, on_run=on_run)
+    rows, _ = run_labelled(plan, out_dir, group_keys, client=client, resume=resume, on_run=on_run,
+                           prefetch=BATCH_PLOTS if figures else None)
     present = {key for row in rows for key in (row["metrics"] or {})}
     metrics = [name for name in BENCHMARK_METRICS if name in present or name == "rms_position_error_mm"]
     table = aggregate(rows, group_keys, metrics, statistics=mean_ci95)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..sim.scenario import Scenario, as_scenario
 from ..sim.result import RunStatus
-from .batch import RunTask, run_batch
+from .batch import BATCH_PLOTS, RunTask, run_batch
 from .folders import write_metrics
 from .report import RunReport
 
@@ -67,7 +67,8 @@ def compare(scenario: Scenario | str | Path, out_dir: str | Path, *,
                 "failure_time_s": outcome.failure_time_s, "failure_cause": outcome.failure_cause}
 
     outcomes = run_batch([RunTask(scenarios[name], base / name, figures=figures) for name in names], client=client,
-                         keep_results=True, on_result=None if on_run is None else lambda outcome: on_run(row(outcome)),
+                         keep_results=True, prefetch=BATCH_PLOTS if summary_figure else None,
+                         on_result=None if on_run is None else lambda outcome: on_run(row(outcome)),
                          progress_for=None if progress_for is None else lambda index: progress_for(names[index]))
     reports = {names[outcome.index]: RunReport(result=outcome.result, files=outcome.files, folder=outcome.folder,
                                                metrics=outcome.metrics if outcome.metrics is not None else

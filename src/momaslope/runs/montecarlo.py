@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.scenario import Scenario, as_scenario
-from .batch import RunTask, run_batch
+from .batch import BATCH_PLOTS, RunTask, run_batch
 from .folders import write_metrics, write_text_atomic
 from .sweep import SWEEP_PNG, sweep_row, variation_list
 
@@ -112,11 +112,12 @@ def write_csv(path: Path, rows: list[dict], fieldnames: list[str]) -> None:
 
 
 def run_labelled(plan: list[tuple[dict, RunTask]], out_dir: Path, group_keys: list[str], *, client=None,
-                 resume: bool = False, on_run=None) -> tuple[list[dict], list[str]]:
+                 resume: bool = False, on_run=None, prefetch: str | None = None) -> tuple[list[dict], list[str]]:
     """Run ``plan`` ([(labels, task)], :func:`~momaslope.runs.batch.run_batch`) and write ``out_dir/runs.csv``:
     one row per run, its labels (``group_keys`` and ``seed``), status, failure and every numeric metric
     (:func:`numeric_metric_names`). Returns the rows (each with the run's ``metrics`` dictionary too, for
-    :func:`aggregate`) and the metric names; ``on_run(row)`` as each run finishes."""
+    :func:`aggregate`) and the metric names; ``on_run(row)`` as each run finishes; ``prefetch`` as for
+    :func:`~momaslope.runs.batch.run_batch`."""
 
     def row_of(outcome):
         row = sweep_row(outcome, plan[outcome.index][0])
@@ -125,7 +126,7 @@ def run_labelled(plan: list[tuple[dict, RunTask]], out_dir: Path, group_keys: li
                     if name not in row and isinstance(value, (int, float)) and not isinstance(value, bool)})
         return row
 
-    outcomes = run_batch([task for _, task in plan], client=client, resume=resume,
+    outcomes = run_batch([task for _, task in plan], client=client, resume=resume, prefetch=prefetch,
                          on_result=None if on_run is None else lambda outcome: on_run(row_of(outcome)))
     rows = [row_of(outcome) for outcome in outcomes]
     metrics = numeric_metric_names(rows)
@@ -186,7 +187,8 @@ def montecarlo(scenario: Scenario | str | Path, seeds, out_dir: str | Path, *,
                              RunTask(run, folder)))
 
     group_keys = ["controller", *keys]
-    rows, metrics = run_labelled(plan, out_dir, group_keys, client=client, resume=resume, on_run=on_run)
+    rows, metrics = run_labelled(plan, out_dir, group_keys, client=client, resume=resume, on_run=on_run,
+                                 prefetch=BATCH_PLOTS if figures else None)
     groups = aggregate(rows, group_keys, metrics)
     files = [out_dir / RUNS_CSV, out_dir / MONTECARLO_CSV, out_dir / MONTECARLO_JSON]
     write_csv(files[1], groups, [*group_keys, "runs", "failed",

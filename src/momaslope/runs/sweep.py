@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..sim.scenario import Scenario, as_scenario
-from .batch import RunTask, run_batch
+from .batch import BATCH_PLOTS, RunTask, run_batch
 from .folders import write_metrics, write_text_atomic
 
 __all__ = ["sweep", "sweep_row", "variation_list", "SWEEP_METRICS", "SWEEP_CSV", "SWEEP_JSON", "SWEEP_PNG"]
@@ -84,7 +84,7 @@ def sweep(scenario: Scenario | str | Path, variations, out_dir: str | Path, *, c
     scenarios = [scenario.with_(dict(zip(keys, combination))) for combination in combinations]
     values = [dict(zip(keys, combination)) for combination in combinations]
     tasks = [RunTask(item, Path(out_dir) / f"{index:03d}") for index, item in enumerate(scenarios)]
-    outcomes = run_batch(tasks, client=client, resume=resume,
+    outcomes = run_batch(tasks, client=client, resume=resume, prefetch=BATCH_PLOTS if figures else None,
                          on_result=None if on_run is None else
                          lambda outcome: on_run(sweep_row(outcome, values[outcome.index])))
     rows = [sweep_row(outcome, values[outcome.index]) for outcome in outcomes]
