@@ -8,13 +8,17 @@ same measurements are made with that code, alternating with this checkout's, so 
 
 * ``startup``: ``momaslope --help``, ``momaslope scenarios``, ``momaslope validate paper`` against
   ``python -c "import numpy, click"`` (the floor any click program on NumPy pays);
+* ``numba_floor``: in a fresh process, ``import numba`` and the first call of a trivial cached kernel
+  (``@njit(cache=True)`` of ``2 * x``, loaded from its cache): what any process that runs a Numba kernel pays
+  before its own work (Numba initialises its CPU target, which imports SciPy's linear algebra for BLAS);
 * ``run``: ``momaslope run paper --set duration_s=1.5 --set integration.method="semi-implicit-euler"
   --no-figures`` — the whole process, and the run's own ``wall_time_s`` (the simulation) from the
   ``metrics.json`` it wrote; with figures too;
 * ``phases``: in one process, the same run's load, build, simulation, post-processing and files, first and
   second time (the second reuses the build cache);
 * ``batch``: ``momaslope montecarlo paper --seeds 1..N`` of that run on 1 and on 2 workers, its total time
-  and the sum of its runs' ``wall_time_s`` from ``runs.csv``.
+  and the sum of its runs' ``wall_time_s`` from their ``metrics.json`` (the repetition with the least total
+  time, each repetition alternating the codes).
 """
 
 from __future__ import annotations
@@ -56,6 +60,34 @@ def startup(src: Path) -> dict:
     return {"help_s": _timed(_command(src, "--help")), "scenarios_s": _timed(_command(src, "scenarios")),
             "validate_s": _timed(_command(src, "validate", "paper")),
             "numpy_click_s": _timed([sys.executable, "-c", "import numpy, click"])}
+
+
+NUMBA_FLOOR = """
+import sys, time
+sys.path.insert(0, {folder!r})
+t0 = time.perf_counter()
+import numpy
+t1 = time.perf_counter()
+import numba
+t2 = time.perf_counter()
+import trivial_kernel
+trivial_kernel.double(1.0)
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
+"""
+
+
+def numba_floor() -> dict:
+    """Seconds of ``import numpy``, ``import numba`` and a trivial cached kernel's first call (fresh process,
+    its cache made by a first process that is not timed)."""
+    with tempfile.TemporaryDirectory() as folder:
+        (Path(folder) / "trivial_kernel.py").write_text(
+            "from numba import njit\n\n\n@njit(cache=True)\ndef double(x):\n    return 2.0 * x\n")
+        code = NUMBA_FLOOR.format(folder=folder)
+        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)       # fills the cache
+        numpy_s, import_s, first_s = map(float, subprocess.run([sys.executable, "-c", code], check=True,
+                                                               capture_output=True, text=True).stdout.split())
+    return {"import_numpy_s": numpy_s, "import_numba_s": import_s, "first_cached_kernel_s": first_s}
 
 
 def run(src: Path, figures: bool) -> dict:
@@ -138,18 +170,27 @@ def _best(samples: list[dict]) -> dict:
 def measure(sources: dict[str, Path], repeat: int, seeds: int, log) -> dict:
     """Every measurement for every source, alternating sources within each repetition."""
     samples = {label: {"startup": [], "run": [], "run_figures": [], "phases": []} for label in sources}
+    floors = []
     steps = (("startup", lambda src: startup(src)), ("run", lambda src: run(src, figures=False)),
              ("run_figures", lambda src: run(src, figures=True)), ("phases", phases))
     for index in range(repeat):
+        log(f"repetition {index + 1}/{repeat}: numba floor")
+        floors.append(numba_floor())
         for name, step in steps:
             for label, src in sources.items():
                 log(f"repetition {index + 1}/{repeat}: {name} ({label})")
                 samples[label][name].append(step(src))
     best = {label: {name: _best(values) for name, values in by_name.items()} for label, by_name in samples.items()}
-    for workers in (1, 2):
-        for label, src in sources.items():
-            log(f"montecarlo of {seeds} seeds on {workers} worker(s) ({label})")
-            best[label].setdefault("batch", {})[f"workers_{workers}"] = batch(src, workers, seeds)
+    best["numba_floor"] = _best(floors)
+    batches = {label: {1: [], 2: []} for label in sources}
+    for index in range(repeat):
+        for workers in (1, 2):
+            for label, src in sources.items():
+                log(f"repetition {index + 1}/{repeat}: montecarlo of {seeds} seeds on {workers} worker(s) ({label})")
+                batches[label][workers].append(batch(src, workers, seeds))
+    for label in sources:
+        for workers, samples_of in batches[label].items():   # the repetition with the least total time, whole
+            best[label].setdefault("batch", {})[f"workers_{workers}"] = min(samples_of, key=lambda b: b["total_s"])
     for label in sources:
         one, two = best[label]["batch"]["workers_1"], best[label]["batch"]["workers_2"]
         best[label]["batch"]["speedup_2_workers"] = one["total_s"] / two["total_s"]
