@@ -1,6 +1,6 @@
 """What a run costs besides simulating (issue 28): start-up, the phases of a short run, a batch's scaling.
 
-Run: `.venv/bin/python benchmarks/bench_overhead.py [--before SRC] [--repeat N] [--seeds N]`. Writes
+Run: `.venv/bin/python benchmarks/bench_overhead.py [--before SRC] [--repeat N] [--seeds N] [--long-seeds N]`. Writes
 benchmarks/results/overhead.json (read by the docs' performance page). Every number is wall time in seconds on
 this machine, the best (minimum) of ``--repeat`` alternating repetitions, each in a fresh process; with
 ``--before SRC`` (the ``src`` folder of another checkout, e.g. a worktree of the commit before a change) the
@@ -18,7 +18,8 @@ same measurements are made with that code, alternating with this checkout's, so 
   second time (the second reuses the build cache);
 * ``batch``: ``momaslope montecarlo paper --seeds 1..N`` of that run on 1 and on 2 workers, its total time
   and the sum of its runs' ``wall_time_s`` from their ``metrics.json`` (the repetition with the least total
-  time, each repetition alternating the codes).
+  time, each repetition alternating the codes); ``batch_long``: the same with ``--long-seeds`` seeds (default
+  60), this code only, once.
 """
 
 from __future__ import annotations
@@ -167,7 +168,7 @@ def _best(samples: list[dict]) -> dict:
     return first
 
 
-def measure(sources: dict[str, Path], repeat: int, seeds: int, log) -> dict:
+def measure(sources: dict[str, Path], repeat: int, seeds: int, log, long_seeds: int = 0) -> dict:
     """Every measurement for every source, alternating sources within each repetition."""
     samples = {label: {"startup": [], "run": [], "run_figures": [], "phases": []} for label in sources}
     floors = []
@@ -194,6 +195,13 @@ def measure(sources: dict[str, Path], repeat: int, seeds: int, log) -> dict:
     for label in sources:
         one, two = best[label]["batch"]["workers_1"], best[label]["batch"]["workers_2"]
         best[label]["batch"]["speedup_2_workers"] = one["total_s"] / two["total_s"]
+    if long_seeds:
+        # this code only: where the fixed costs of a batch (cluster, each worker's first run, the files and
+        # figures at the end) have been paid off by the runs
+        log(f"montecarlo of {long_seeds} seeds on 1 and 2 workers (after)")
+        long = {f"workers_{workers}": batch(sources["after"], workers, long_seeds) for workers in (1, 2)}
+        long["speedup_2_workers"] = long["workers_1"]["total_s"] / long["workers_2"]["total_s"]
+        best["after"]["batch_long"] = long
     return best
 
 
@@ -202,12 +210,14 @@ def main() -> None:
     parser.add_argument("--before", type=Path, help="src folder of the code to compare against")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--long-seeds", type=int, default=60, help="a longer batch, this code only (0: none)")
     args = parser.parse_args()
     load_start = os.getloadavg()[0]
     log = lambda text: print(text, file=sys.stderr, flush=True)  # noqa: E731
     sources = {"after": HERE} | ({} if args.before is None else {"before": args.before.resolve()})
     report = {"machine": machine(), "commit": commit(), "load_average_start": load_start,
-              "repeat": args.repeat, "seeds": args.seeds, **measure(sources, args.repeat, args.seeds, log)}
+              "repeat": args.repeat, "seeds": args.seeds, "long_seeds": args.long_seeds,
+              **measure(sources, args.repeat, args.seeds, log, args.long_seeds)}
     report["load_average_end"] = os.getloadavg()[0]
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "overhead.json"

@@ -376,8 +376,8 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
                 stack.enter_context(dask.config.set({START_METHOD_KEY: method}))
                 if method == "fork":
                     # a forked worker inherits this process's BLAS pools, which Dask's spawn would have limited
-                    # to one thread (distributed.nanny.pre-spawn-environ): with two, each worker's pool spins
-                    # beside the other worker (runs ~1.5x slower on 2 cores, measured); our matrices are tiny
+                    # to one thread (distributed.nanny.pre-spawn-environ): a single-thread worker keeps one, as
+                    # spawned; our matrices are tiny (benchmarks/bench_worker_start.py times both)
                     from threadpoolctl import threadpool_limits
                     stack.enter_context(threadpool_limits(limits=1, user_api="blas"))
                 cluster = LocalCluster(n_workers=workers or CPU_COUNT, threads_per_worker=1, processes=True,

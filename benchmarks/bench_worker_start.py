@@ -1,0 +1,90 @@
+"""How a local cluster's workers are started, and what it does to their runs (issue 28).
+
+Run: `.venv/bin/python benchmarks/bench_worker_start.py [--repeat N]`. Writes
+benchmarks/results/worker_start.json (read by the performance page). Three ways of starting two single-thread
+workers, alternating in each repetition:
+
+* ``spawn``: Dask's default — each worker a fresh interpreter that imports Dask and momaslope again, with
+  ``distributed.nanny.pre-spawn-environ`` (one BLAS thread) in its environment before NumPy loads;
+* ``fork``: forked from this process, which has NumPy (and its BLAS pool, two threads on 2 cores) loaded;
+* ``fork_one_blas_thread``: the same with the pool held to one thread (``threadpoolctl``), which is what
+  ``momaslope.runs.batch.open_client`` does.
+
+For each: the seconds to start the cluster and to close it, and in each worker, both workers at once, the
+summed simulation time (``wall_time_s``) of four 1.5 s paper runs (semi-implicit Euler, seeds 1–4) after one
+that loads the kernels (the slower worker's sum). Every number is the best of ``--repeat``; ``each_repeat``
+keeps them all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _common import RESULTS, commit, machine  # noqa: E402
+
+OVERRIDES = ["duration_s=1.5", 'integration.method="semi-implicit-euler"']
+RUNS = 4  # timed runs in each worker, after one that loads the kernels
+CASES = {"spawn": ("spawn", False), "fork": ("fork", False), "fork_one_blas_thread": ("fork", True)}
+
+
+def _runs() -> dict:
+    from momaslope.sim.run import run_scenario
+    from momaslope.sim.scenario import load_scenario
+    scenario = load_scenario("paper", overrides=OVERRIDES)
+    run_scenario(scenario)
+    wall = sum(run_scenario(scenario.with_({"seed": seed})).wall_time_s for seed in range(1, RUNS + 1))
+    return {"wall_time_s": wall, "threads": len(os.listdir("/proc/self/task"))}
+
+
+def one_case(method: str, limit: bool) -> dict:
+    import dask
+    from distributed import Client, LocalCluster
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(dask.config.set({"distributed.worker.multiprocessing-method": method}))
+        if limit:
+            from threadpoolctl import threadpool_limits
+            stack.enter_context(threadpool_limits(limits=1, user_api="blas"))
+        start = time.perf_counter()
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                               silence_logs=logging.CRITICAL)
+        client = Client(cluster, set_as_default=False)
+        started = time.perf_counter() - start
+        runs = list(client.run(_runs).values())
+        start = time.perf_counter()
+        client.close()
+        cluster.close()
+        closed = time.perf_counter() - start
+    return {"start_s": started, "close_s": closed, "runs_wall_time_s": max(run["wall_time_s"] for run in runs),
+            "worker_threads": max(run["threads"] for run in runs)}  # the slower worker's run; the busier one
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    import numpy  # noqa: F401  (this process has its BLAS loaded, as the CLI has when it starts a cluster)
+    load_start = os.getloadavg()[0]
+    samples = {name: [] for name in CASES}
+    for index in range(args.repeat):
+        for name, (method, limit) in CASES.items():
+            print(f"repetition {index + 1}/{args.repeat}: {name}", file=sys.stderr, flush=True)
+            samples[name].append(one_case(method, limit))
+    best = {name: {key: min(sample[key] for sample in items) for key in items[0]} for name, items in samples.items()}
+    report = {"machine": machine(), "commit": commit(), "load_average_start": load_start, "repeat": args.repeat,
+              "run": "paper, " + ", ".join(OVERRIDES), "cases": best, "each_repeat": samples,
+              "load_average_end": os.getloadavg()[0]}
+    path = RESULTS / "worker_start.json"
+    path.write_text(json.dumps(report, indent=2) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
