@@ -134,8 +134,8 @@ def _blas_threads():
 
 
 def test_local_workers_are_forked_with_one_blas_thread_and_this_process_gets_its_pools_back(client):
-    # forked (Linux): a worker inherits this process's BLAS pools, which must be cut to one thread (two spin
-    # beside the other worker); the limit is held while the cluster lives, so this process has it too
+    # forked (Linux): a worker inherits this process's BLAS pools, cut to one thread as a spawned single-thread
+    # worker has; the limit is held while the cluster lives, so this process has it too
     assert local_start_method() == "fork"
     import dask
     assert dask.config.get(START_METHOD_KEY) == "fork"
