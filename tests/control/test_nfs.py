@@ -477,3 +477,23 @@ def test_snapshot_restore():
         other.restore(snap)
     with pytest.raises(TypeError):
         nfs.restore(snap.parameters)
+
+
+def test_a_copy_not_evaluated_yet_has_no_firing_whatever_the_memory_held(rng):
+    """φ of eq. (10) before the first evaluation is all zero (the ANFC's signals at t = 0 read it: 1/Σφ² is
+    then ∞ by design), not whatever the allocator left there; a copy starts so too."""
+    import warnings
+
+    from momaslope.control.anfc import effective_rules
+    nfs = NeuralFuzzySystem(*random_params(rng, 3, 9, 5))
+    np.testing.assert_array_equal(nfs.kernel_arrays()[4], 0.0)
+    nfs(rng.normal(size=5))
+    assert np.all(nfs.kernel_arrays()[4] > 0.0)
+    garbage = [np.full(27, 1e300) for _ in range(50)]  # freed memory full of huge numbers for the next arrays
+    del garbage
+    twin = nfs.copy()
+    np.testing.assert_array_equal(twin.kernel_arrays()[4], 0.0)
+    np.testing.assert_array_equal(twin.kernel_arrays()[5], 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.all(effective_rules(twin.kernel_arrays()[4]) == np.inf)

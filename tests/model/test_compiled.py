@@ -201,6 +201,28 @@ def test_jacobian_dot_times_qdot_matches_slope_model(models, rng):
         assert_close(model.jacobian_dot_times_qdot(zeta, qdot), slope_model.jacobian_dot(zeta, qdot) @ qdot)
 
 
+def test_task_motion_over_many_states_is_the_pinocchio_path_at_each(models, rng):
+    """x, ẋ = Jq̇, ẍ = Jq̈ + J̇q̇ and J of the one-pass kernel against SlopeModel (Pinocchio) state by state; a
+    batch of one gives the same numbers to the bit as the same state inside a batch."""
+    slope_model, model = models
+    states = [random_state(rng, slope_model) for _ in range(6)]
+    zeta, qdot = np.array([s[0] for s in states]), np.array([s[1] for s in states])
+    qddot = rng.normal(size=qdot.shape)
+    pose, velocity, acceleration, jacobian = model.task_motion(zeta, qdot, qddot)
+    assert pose.shape == velocity.shape == acceleration.shape == (6, 6) and jacobian.shape == (6, 6, model.n_q)
+    for k in range(6):
+        expected_jacobian = slope_model.jacobian(zeta[k])
+        assert_close(pose[k], slope_model.pose(zeta[k]))
+        assert_close(jacobian[k], expected_jacobian)
+        assert_close(velocity[k], expected_jacobian @ qdot[k])
+        assert_close(acceleration[k], expected_jacobian @ qddot[k] + slope_model.jacobian_dot(zeta[k], qdot[k]) @ qdot[k])
+    one = model.task_motion(zeta[3:4], qdot[3:4], qddot[3:4])
+    for whole, single in zip((pose, velocity, acceleration, jacobian), one):
+        np.testing.assert_array_equal(single[0], whole[3])
+    with pytest.raises(ModelError, match="qddot must have shape"):
+        model.task_motion(zeta, qdot, qddot[:, :-1])
+
+
 @pytest.mark.parametrize("n_joints, slope", [(n, s) for n in ARMS if n <= 4 for s in SLOPES])
 def test_task_space_force_is_eq_9_of_the_pinocchio_path(n_joints, slope, rng):
     """M̄ẍ* + V̄ẋ* + Ḡ by the kernel (polarised RNEA and end-effector accelerations, no matrices) against

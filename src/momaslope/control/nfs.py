@@ -87,8 +87,8 @@ class NeuralFuzzySystem:
         self._centers = self._theta[n_w:n_w + n_c].reshape(n_k, n_r, n_i)
         self._widths = self._theta[n_w + n_c:].reshape(n_k, n_r, n_i)
         self._inv_widths = np.empty((n_k, n_r, n_i))   # 1 / widths, kept in sync
-        self._phi = np.empty((n_k, n_r))               # scratch: normalised firing
-        self._g = np.empty(n_k)                        # scratch: value of Eq. (10)
+        self._phi = np.zeros((n_k, n_r))               # scratch: normalised firing (0: not evaluated yet)
+        self._g = np.zeros(n_k)                        # scratch: value of Eq. (10)
         self._ones = np.ones(n_k)
         self._centers[...] = centers
         self.widths = widths

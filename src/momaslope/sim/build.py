@@ -94,7 +94,7 @@ def nfs_design_inputs(scenario: Scenario, plant: SlopeModel, trajectory: TaskTra
     common = dict(n_rules=n_rules, n_task=n_task, sigma_floor=options.sigma_floor, min_span=options.chi_min_span)
 
     def chi_at(times):
-        samples = trajectory.sample(times)
+        samples = trajectory.sample(times, condition=False)
         return samples, design.reference_chi(plant, samples.zeta, samples.qdot, samples.pose, samples.velocity,
                                              samples.acceleration, options.inputs, rows)
 

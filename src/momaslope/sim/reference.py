@@ -66,7 +66,7 @@ class SampledReference:
         count = max(1, int(math.ceil(self.duration_s / step_s - 1e-9)))
         self.step_s = self.duration_s / count
         times = np.linspace(0.0, self.duration_s, count + 1)
-        samples = trajectory.sample(times)
+        samples = trajectory.sample(times, condition=False)
         pose = samples.pose.copy()
         pose[:, 3:] = np.unwrap(pose[:, 3:], axis=0)
         h = self.step_s

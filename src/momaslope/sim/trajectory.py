@@ -377,7 +377,7 @@ class TrajectorySamples:
 
     zeta (N, n+5), qdot and qddot (N, n+2): the wheel-joint reference; pose, velocity, acceleration (N, 6):
     x_d, ẋ_d, ẍ_d in frame B (m, rad and their rates); jacobian_condition (N,): the 2-norm condition
-    number of J(ζ_r).
+    number of J(ζ_r) (None when sampled with ``condition=False``).
     """
 
     time_s: np.ndarray
@@ -387,7 +387,7 @@ class TrajectorySamples:
     pose: np.ndarray
     velocity: np.ndarray
     acceleration: np.ndarray
-    jacobian_condition: np.ndarray
+    jacobian_condition: np.ndarray | None
 
 
 class TaskTrajectory:
@@ -443,16 +443,17 @@ class TaskTrajectory:
         """(ζ_r (n+5,), q̇_r (n+2,), q̈_r (n+2,)) at time ``t`` (s)."""
         return tuple(x.copy() for x in self._recent(float(t))[:3])
 
-    def _task(self, zeta, qdot, qddot):
-        """(x, ẋ = Jq̇, ẍ = Jq̈ + J̇q̇, J) at one joint state, from the compiled kinematics of the model (eqs. 1,
-        2, 5; equal to the Pinocchio path of :class:`SlopeModel` to ~1e-13, tested in tests/model, and ~100×
-        faster per sample: sampling the reference was most of building a run)."""
+    def _compiled(self):
         if self._kinematics is None:
             self._kinematics = self.model.compiled
-        pose, jacobian = self._kinematics.pose_and_jacobian(zeta)
-        velocity = jacobian @ qdot
-        acceleration = jacobian @ qddot + self._kinematics.jacobian_dot_times_qdot(zeta, qdot)
-        return pose, velocity, acceleration, jacobian
+        return self._kinematics
+
+    def _task(self, zeta, qdot, qddot):
+        """(x, ẋ = Jq̇, ẍ = Jq̈ + J̇q̇, J) at one joint state, from the compiled kinematics of the model (eqs. 1,
+        2, 5; equal to the Pinocchio path of :class:`SlopeModel` to ~1e-13, tested in tests/model): the kernel
+        :meth:`sample` runs over many states, so one state and many give the same numbers to the bit."""
+        pose, velocity, acceleration, jacobian = self._compiled().task_motion(zeta[None], qdot[None], qddot[None])
+        return pose[0], velocity[0], acceleration[0], jacobian[0]
 
     def reference(self, t: float) -> Reference:
         """x_d = x(ζ_r), ẋ_d = J·q̇_r, ẍ_d = J·q̈_r + J̇·q̇_r at time ``t`` (s), each (6,) in frame B."""
@@ -461,17 +462,14 @@ class TaskTrajectory:
 
     __call__ = reference
 
-    def sample(self, times) -> TrajectorySamples:
-        """The reference and the wheel-joint motion at each of ``times`` (s), see :class:`TrajectorySamples`."""
+    def sample(self, times, *, condition: bool = True) -> TrajectorySamples:
+        """The reference and the wheel-joint motion at each of ``times`` (s), see :class:`TrajectorySamples`;
+        ``condition=False`` leaves out cond(J) (an SVD per sample: a third of sampling a run's reference)."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         if times.ndim != 1:
             raise ValueError(f"times must be a 1-D array, got shape {times.shape}")
         zeta, qdot, qddot = self.motion.state(times)
-        task = np.zeros((3, times.size, 6))
-        jacobians = np.zeros((times.size, 6, self.model.n_q))
-        for k in range(times.size):
-            pose, velocity, acceleration, jacobians[k] = self._task(zeta[k], qdot[k], qddot[k])
-            task[:, k] = pose, velocity, acceleration
-        condition = np.linalg.cond(jacobians)  # one stacked call (the same SVD per matrix)
-        return TrajectorySamples(time_s=times, zeta=zeta, qdot=qdot, qddot=qddot, pose=task[0],
-                                 velocity=task[1], acceleration=task[2], jacobian_condition=condition)
+        pose, velocity, acceleration, jacobians = self._compiled().task_motion(zeta, qdot, qddot)
+        return TrajectorySamples(time_s=times, zeta=zeta, qdot=qdot, qddot=qddot, pose=pose,
+                                 velocity=velocity, acceleration=acceleration,
+                                 jacobian_condition=np.linalg.cond(jacobians) if condition else None)

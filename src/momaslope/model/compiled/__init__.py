@@ -76,7 +76,7 @@ from .contact import CONTACT_ROW_SIZE, contact_row, contact_rows
 from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
 from .flatten import CompiledModel
 from .integration import METHOD_RK4, METHOD_SEMI_IMPLICIT_EULER, plant_step, rk4_step, semi_implicit_euler_step
-from .kinematics import jacobian_dot_times_qdot, kinematics_at, pose_and_jacobian
+from .kinematics import jacobian_dot_times_qdot, kinematics_at, pose_and_jacobian, task_motion
 from .layout import *  # noqa: F401,F403  (the layout constants, for compiled callers)
 from .layout import JOINT_TYPE_CODES, ModelParams, Workspace, make_workspace
 from .task_force import task_space_force
@@ -84,4 +84,4 @@ from .task_force import task_space_force
 __all__ = ["ModelParams", "Workspace", "CompiledModel", "make_workspace", "JOINT_TYPE_CODES",
            "mass_matrix", "bias", "forward_dynamics", "plant_rate", "rk4_step", "semi_implicit_euler_step",
            "plant_step", "METHOD_RK4", "METHOD_SEMI_IMPLICIT_EULER", "pose_and_jacobian", "kinematics_at",
-           "jacobian_dot_times_qdot", "task_space_force", "contact_row", "contact_rows", "CONTACT_ROW_SIZE"]
+           "jacobian_dot_times_qdot", "task_motion", "task_space_force", "contact_row", "contact_rows", "CONTACT_ROW_SIZE"]

@@ -9,7 +9,7 @@ from ...errors import ModelError
 from .dynamics import bias, forward_dynamics, mass_matrix, plant_rate
 from .contact import CONTACT_ROW_SIZE, contact_rows
 from .integration import rk4_step, semi_implicit_euler_step
-from .kinematics import jacobian_dot_times_qdot, pose_and_jacobian
+from .kinematics import jacobian_dot_times_qdot, pose_and_jacobian, task_motion
 from .layout import (C_CASTER_OFFSET, C_EE_ROTATION, C_EE_TRANSLATION, C_GRAVITY, C_ROTATION_BASE_SLOPE, C_SIZE, C_TRACK,
                      C_WHEEL_RADIUS, EE_SUPPORT, JD_ARMATURE, JD_COULOMB, JD_FIRST_MOMENT, JD_INERTIA, JD_MASS,
                      JD_ROTATION, JD_SMOOTHING, JD_TRANSLATION, JD_VISCOUS, JD_WIDTH, JOINT_TYPE, JOINT_TYPE_CODES,
@@ -231,6 +231,22 @@ class CompiledModel:
         pose, jacobian = np.empty(6), np.empty((6, self.n_q))
         pose_and_jacobian(self.params, self.work, self._vector(zeta, self.n_zeta, "zeta"), pose, jacobian)
         return pose, jacobian
+
+    def task_motion(self, zeta, qdot, qddot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(x, ẋ, ẍ (N, 6), J (N, 6, n+2)) at N states ``zeta`` (N, n+5), ``qdot``, ``qddot`` (N, n+2): eqs. (1),
+        (2), (5) with ẋ = Jq̇, ẍ = Jq̈ + J̇q̇, in one compiled pass."""
+        zeta = np.ascontiguousarray(zeta, dtype=float)
+        count = zeta.shape[0] if zeta.ndim == 2 else -1
+        arrays = []
+        for name, value, width in (("zeta", zeta, self.n_zeta), ("qdot", qdot, self.n_q), ("qddot", qddot, self.n_q)):
+            array = np.ascontiguousarray(value, dtype=float)
+            if array.shape != (count, width):
+                raise ModelError(f"{name} must have shape (N, {width}) with N = len(zeta), got {array.shape}")
+            arrays.append(array)
+        pose, velocity, acceleration = np.empty((count, 6)), np.empty((count, 6)), np.empty((count, 6))
+        jacobian = np.empty((count, 6, self.n_q))
+        task_motion(self.params, self.work, *arrays, pose, velocity, acceleration, jacobian)
+        return pose, velocity, acceleration, jacobian
 
     def jacobian_dot_times_qdot(self, zeta, qdot) -> np.ndarray:
         """J̇q̇ (6,)."""

@@ -333,3 +333,22 @@ def jacobian_dot_times_qdot(params, work, zeta, qdot, out):
     placements(joint_index, params.joint_data, joints, zeta, False)
     end_effector(joint_index, constants, joints, system)
     end_effector_acceleration(joint_index, constants, joints, system, out)
+
+
+@kernel
+def task_motion(params, work, zeta, qdot, qddot, pose_out, velocity_out, acceleration_out, jacobian_out):
+    """x, ẋ = Jq̇ and ẍ = Jq̈ + J̇q̇ (N, 6) each (m, rad and their rates, in B) and J (N, 6, n+2) at N wheel-joint
+    states ζ (N, n+5), q̇, q̈ (N, n+2) (eqs. 1, 2, 5): a reference sampled in one call (per sample from
+    Python, the call overhead was most of building a run's sampled reference)."""
+    n_q = qdot.shape[1]
+    for k in range(zeta.shape[0]):
+        pose_and_jacobian(params, work, zeta[k], pose_out[k], jacobian_out[k])
+        jacobian_dot_times_qdot(params, work, zeta[k], qdot[k], acceleration_out[k])
+        for a in range(6):
+            rate = 0.0
+            change = 0.0
+            for b in range(n_q):
+                rate += jacobian_out[k, a, b] * qdot[k, b]
+                change += jacobian_out[k, a, b] * qddot[k, b]
+            velocity_out[k, a] = rate
+            acceleration_out[k, a] += change
