@@ -6,7 +6,8 @@ virtual machine whose two CPUs are hyper-threads of one core (or share a quota) 
 the batch speed-up of ``bench_overhead.py`` is bounded by it.
 
 The work is a Numba loop of sines (no memory traffic, no library threads), compiled in each process before it
-starts its clock, each process timing itself; the best of ``--repeats`` for each case.
+starts its clock, each process timing itself; the best of ``--repeats`` for each case, the cases alternating
+(``throughput_of_two_each_repeat`` keeps each repetition's ratio: on a shared virtual machine it drifts).
 """
 
 from __future__ import annotations
@@ -51,11 +52,14 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     load_start = os.getloadavg()[0]
-    alone = min(_processes(1)[0] for _ in range(args.repeats))
-    together = min(max(_processes(2)) for _ in range(args.repeats))
+    pairs = []  # one alone, then two at once, alternating: the machine's speed drifts within minutes
+    for _ in range(args.repeats):
+        pairs.append((_processes(1)[0], max(_processes(2))))
+    alone, together = min(pair[0] for pair in pairs), min(pair[1] for pair in pairs)
     report = {"machine": machine(), "commit": commit(), "cpus": os.cpu_count(), "load_average_start": load_start,
               "load_average_end": os.getloadavg()[0], "repeats": args.repeats, "one_process_s": alone,
-              "two_processes_s": together, "throughput_of_two": 2.0 * alone / together}
+              "two_processes_s": together, "throughput_of_two": 2.0 * alone / together,
+              "throughput_of_two_each_repeat": [2.0 * one / two for one, two in pairs]}
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "cpu_scaling.json").write_text(json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2))
