@@ -85,7 +85,7 @@ nitpick_ignore_regex = [
     # the Python standard library and builtins
     (r"py:.*", r"(int|float|str|bool|bytes|dict|list|tuple|set|object|type|None|callable|Callable|"
                r"Iterable|Iterator|Sequence|Mapping|Any|Optional|Union|Literal|Path|pathlib\..*|"
-               r"collections\.abc\..*|typing\..*|os\..*|subprocess\..*|contextlib\..*|"
+               r"collections\.abc\..*|typing\..*|os\..*|subprocess\..*|contextlib\..*|threading\..*|"
                r"ValueError|RuntimeError|OSError|KeyError|TypeError|LookupError|Exception|"
                r"enum\..*|dataclasses\..*|numbers\..*|Enum|StrEnum|IntEnum)"),
     # NumPy and SciPy

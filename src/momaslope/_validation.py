@@ -8,7 +8,8 @@ import typing
 from importlib import resources
 from pathlib import Path
 
-from pydantic import BaseModel, ValidationError
+if typing.TYPE_CHECKING:
+    from pydantic import BaseModel, ValidationError
 
 __all__ = ["first_error", "read_toml_document", "suggest_key", "known_keys"]
 
@@ -35,6 +36,7 @@ def _field_path(location: tuple, *, last_is_key: bool = False) -> str:
 
 def _model_in(annotation) -> type[BaseModel] | None:
     """The pydantic model inside an annotation (``Model``, ``list[Model]``, ``Annotated[...]``, unions)."""
+    from pydantic import BaseModel  # here, not at import: reading a TOML document needs no pydantic (start-up)
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     for argument in typing.get_args(annotation):

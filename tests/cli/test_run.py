@@ -8,6 +8,7 @@ import pytest
 
 from momaslope.analysis.plots import FIGURES
 from momaslope.cli import main
+from momaslope.sim.scenario import builtin_scenarios, load_scenario
 
 from ..helpers import REDUCED
 
@@ -20,6 +21,26 @@ METRIC_KEYS = ["rms_position_error_mm", "max_position_error_mm", "rms_orientatio
 def test_scenarios_lists_paper(capsys):
     assert main(["scenarios"]) == 0
     assert "paper" in capsys.readouterr().out
+
+
+def test_the_listing_read_from_the_files_is_what_the_validated_scenarios_say(monkeypatch):
+    from momaslope.cli import runs
+    from momaslope.sim import scenario_files
+    listed = runs.builtin_listing()
+    assert [name for name, _, _ in listed] == builtin_scenarios() and len(listed) >= 10
+    for name, controller, description in listed:
+        scenario = load_scenario(name)
+        assert (controller, description) == (scenario.controller.name, scenario.description), name
+    # a builtin that leaves its controller to the schema's default is listed by the schema
+    read = scenario_files.read_scenario_document
+
+    def without_controller_name(name, **kwargs):
+        data, source = read(name, **kwargs)
+        data.get("controller", {}).pop("name", None)
+        return data, source
+    monkeypatch.setattr(scenario_files, "read_scenario_document", without_controller_name)
+    defaulted = dict((name, controller) for name, controller, _ in runs.builtin_listing())
+    assert defaulted["paper"] == load_scenario("paper").controller.name == "anfc"
 
 
 def test_run_writes_every_file_and_is_reproducible(tmp_path, capsys):

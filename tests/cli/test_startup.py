@@ -34,6 +34,15 @@ def test_listing_and_help_import_no_heavy_library(argv):
     assert _imported(*argv) == []
 
 
+@pytest.mark.parametrize("argv", [["--help"], ["scenarios"]], ids=lambda argv: " ".join(argv))
+def test_listing_and_help_build_no_schema(argv):
+    # the scenarios are listed from their files: neither pydantic nor the schema's models are made
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[2] / "src"))
+    probe = PROBE.replace("{heavy!r}", repr(("pydantic", "momaslope.sim.scenario")))
+    done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True, env=env, timeout=120)
+    assert json.loads(done.stderr.strip().splitlines()[-1]) == []
+
+
 def test_validate_imports_the_model_but_no_plant_cluster_or_figures():
     imported = _imported("validate", "paper")
     assert "pinocchio" in imported                   # the probe sees what it should: validate builds the model

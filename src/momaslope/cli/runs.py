@@ -15,12 +15,27 @@ from ._common import console as _console
 @cli.command("scenarios")
 def scenarios_command() -> None:
     """List the builtin scenarios."""
-    from ..sim.scenario import builtin_scenarios, load_scenario
     table = Table("name", "controller", "description")
-    for name in builtin_scenarios():
-        scenario = load_scenario(name)
-        table.add_row(name, scenario.controller.name, scenario.description)
+    for name, controller, description in builtin_listing():
+        table.add_row(name, controller, description)
     _console().print(table)
+
+
+def builtin_listing() -> list[tuple[str, str, str]]:
+    """(name, controller, description) of every builtin scenario, read from the files with their ``base``
+    merged in (no schema, so no pydantic at start-up); a builtin that leaves either to the schema's default
+    is loaded and validated instead."""
+    from ..sim.scenario_files import builtin_scenarios, read_scenario_document
+    rows = []
+    for name in builtin_scenarios():
+        data, _ = read_scenario_document(name)
+        controller, description = (data.get("controller") or {}).get("name"), data.get("description")
+        if not (isinstance(controller, str) and isinstance(description, str)):
+            from ..sim.scenario import load_scenario
+            scenario = load_scenario(name)
+            controller, description = scenario.controller.name, scenario.description
+        rows.append((name, controller, description))
+    return rows
 
 
 def _summary_table(metrics: dict, title: str) -> Table:

@@ -37,7 +37,8 @@ from .folders import METRICS
 
 __all__ = ["RunTask", "RunOutcome", "ClusterError", "run_batch", "execute_run", "execute_runs", "group_tasks",
            "open_client", "scenario_hash", "is_complete", "HASH_FILE", "ERROR", "TIMING_KEYS", "WarmUpPlugin",
-           "register_warm_up", "TASK_TARGET_S", "MIN_TASKS_PER_WORKER"]
+           "register_warm_up", "TASK_TARGET_S", "MIN_TASKS_PER_WORKER", "import_in_background", "BATCH_PLOTS",
+           "local_start_method", "START_METHOD_KEY"]
 
 #: File in a run folder holding the SHA-256 of the resolved scenario TOML; written last, it marks a complete run.
 HASH_FILE = "scenario.sha256"

@@ -10,17 +10,17 @@ from __future__ import annotations
 
 import copy
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from .._validation import first_error, read_toml_document
+from .._validation import first_error
 from ..control.inputs import CHI_BLOCKS, DEFAULT_INPUTS
 from ..errors import ScenarioError
 from ..control.registry import PLUGIN, controller_names
+from .scenario_files import builtin_scenarios, merge_tables, read_scenario_document
 from .trajectory import TrajectoryParameters, TrajectoryTable, timing_duration_problem
 
 __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario_from_dict", "scenario_to_toml",
@@ -29,7 +29,6 @@ __all__ = ["Scenario", "Ground", "load_scenario", "builtin_scenarios", "scenario
            "ForceSchema", "IntegrationSchema", "InitialSchema", "LimitsSchema", "MetricsSchema", "PayloadSchema",
            "ActuatorsSchema", "SensorsSchema", "PlantVariationSchema"]
 
-_DATA = "momaslope.sim.data"
 #: The controllers a scenario can name (the registry's: :mod:`momaslope.control.registry`).
 CONTROLLER_NAMES = controller_names()
 
@@ -371,7 +370,7 @@ class Scenario(Table):
                     raise ScenarioError(f"with_ '{key}': '{part}' is not a table")
                 target = child
             if isinstance(value, dict) and isinstance(target.get(parts[-1]), dict):
-                target[parts[-1]] = _merge(target[parts[-1]], value)
+                target[parts[-1]] = merge_tables(target[parts[-1]], value)
             else:
                 target[parts[-1]] = copy.deepcopy(value)
         described = ", ".join(f"{key}={value!r}" for key, value in {**(changes or {}), **fields}.items())
@@ -400,12 +399,6 @@ def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
         # In a union (scalar-or-list) the first error is the scalar branch's, which says the range.
         raise ScenarioError(f"scenario {source}: {first_error(exc, Scenario)}") from None
     return scenario
-
-
-def builtin_scenarios() -> list[str]:
-    """Names of the scenarios shipped with the package."""
-    return sorted(entry.name.removesuffix(".toml") for entry in resources.files(_DATA).iterdir()
-                  if entry.name.endswith(".toml"))
 
 
 def parse_value(text: str):
@@ -441,33 +434,6 @@ def apply_overrides(data: dict, overrides: list[str], *, source: str = "--set") 
     return data
 
 
-def _read_document(name_or_path: str | Path, *, relative_to: Path | None = None,
-                   chain: tuple = ()) -> tuple[dict, str]:
-    """Parse a scenario document, resolving ``base = "<scenario>"`` by deep-merging it over its base."""
-    data, source, folder = read_toml_document(name_or_path, builtins=builtin_scenarios(), package=_DATA,
-                                              noun="scenario", label="scenario", error=ScenarioError,
-                                              relative_to=relative_to)
-    base = data.pop("base", None)
-    if base is None:
-        return data, source
-    if not isinstance(base, str) or not base:
-        raise ScenarioError(f"scenario {source}: field 'base' must name a scenario (builtin name or path)")
-    if source in chain:
-        raise ScenarioError(f"scenario {source}: field 'base' makes a cycle ({' -> '.join(chain + (source,))})")
-    base_data, _ = _read_document(base, relative_to=folder, chain=chain + (source,))
-    return _merge(base_data, data), source
-
-
-def _merge(base: dict, top: dict) -> dict:
-    merged = copy.deepcopy(base)
-    for key, value in top.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = _merge(merged[key], value)
-        else:
-            merged[key] = copy.deepcopy(value)
-    return merged
-
-
 def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = None) -> Scenario:
     """Load a builtin scenario by name or a scenario TOML file by path, apply overrides, validate.
 
@@ -481,7 +447,7 @@ def load_scenario(name_or_path: str | Path, *, overrides: list[str] | None = Non
     ScenarioError
         Unknown name, unreadable or malformed file, unknown key, value out of range.
     """
-    data, source = _read_document(name_or_path)
+    data, source = read_scenario_document(name_or_path)
     if overrides:
         data = apply_overrides(data, overrides)
     folder = Path.cwd() if source.startswith("builtin:") else Path(source).parent
