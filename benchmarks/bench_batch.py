@@ -68,9 +68,10 @@ def _cpu_share(tasks, client) -> tuple[float, list, float]:
 
 
 def _first_runs(workers: int, folder: Path, duration: float) -> dict:
-    """Start a cluster, run one task per worker (each fresh), return the start time and first-run costs."""
+    """Start a cluster, run one task per worker (each fresh), return the start time and first-run costs. The
+    workers are spawned: a forked one would inherit this process's kernels, loaded by the runs before."""
     start = time.perf_counter()
-    with open_client(workers=workers) as client:
+    with open_client(workers=workers, start_method="spawn") as client:
         client.wait_for_workers(workers)
         started = time.perf_counter() - start
         tasks = _tasks(folder, duration, seeds=range(101, 101 + 2 * workers))

@@ -4,6 +4,7 @@ whatever the finishing order."""
 
 import json
 import math
+import os
 import sys
 import threading
 
@@ -162,11 +163,22 @@ def test_a_batch_on_a_cluster_imports_the_prefetched_module_while_it_runs(client
     assert "momaslope_no_such_module" not in sys.modules
 
 
-def test_the_blas_limit_ends_with_the_cluster():
+def test_the_blas_limit_ends_with_the_cluster_and_a_spawned_worker_reads_its_environment_afresh(monkeypatch):
     before = _blas_threads()
     with open_client(workers=1) as one:
         assert list(one.run(_blas_threads).values()) == [[1]] and _blas_threads() == [1]
     assert _blas_threads() == before
+    monkeypatch.setenv("MOMASLOPE_PROBE_VARIABLE", "set after this process started")
+    for method in ("spawn", "fork"):
+        with open_client(workers=1, start_method=method) as one:
+            assert list(one.run(lambda: os.environ.get("MOMASLOPE_PROBE_VARIABLE")).values()) == [
+                "set after this process started"]
+            # a forked worker has this process's modules (pytest among them), a spawned one imports its own
+            assert list(one.run(lambda: "pytest" in sys.modules).values()) == [method == "fork"]
+    with pytest.raises(ValueError, match="start_method"):
+        with open_client(workers=1, start_method="thread"):
+            pass
+
 
 
 @pytest.mark.slow

@@ -340,7 +340,7 @@ def local_start_method() -> str:
 
 @contextlib.contextmanager
 def open_client(*, workers: int | None = None, scheduler: str | None = None, warm_up: bool = False,
-                timeout_s: float = 10.0):
+                timeout_s: float = 10.0, start_method: str | None = None):
     """A ``distributed.Client`` for a batch, closed (with its local cluster) on exit.
 
     Parameters
@@ -354,6 +354,10 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
         :func:`~momaslope.runs.batch.register_warm_up`: every worker compiles or loads the kernels before its first run.
     timeout_s
         Seconds to wait for the scheduler.
+    start_method
+        How a local cluster's workers start: ``"fork"``, ``"spawn"`` or ``"forkserver"``; None:
+        :func:`local_start_method` (fork on Linux). A spawned worker reads its environment afresh (e.g. a
+        ``NUMBA_CACHE_DIR`` set after this process imported Numba); a forked one has this process's.
 
     Raises
     ------
@@ -362,6 +366,8 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     """
     import logging
 
+    if start_method not in (None, "fork", "spawn", "forkserver"):
+        raise ValueError(f"start_method must be 'fork', 'spawn', 'forkserver' or None, got {start_method!r}")
     require("batch", "a Dask cluster (--workers N or --scheduler)")
     import dask
     from distributed import Client, LocalCluster
@@ -373,7 +379,7 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
             else:
                 from dask.system import CPU_COUNT
                 # held while the cluster lives: a worker the nanny restarts starts the same way
-                method = local_start_method()
+                method = local_start_method() if start_method is None else start_method
                 stack.enter_context(dask.config.set({START_METHOD_KEY: method}))
                 if method == "fork":
                     # a forked worker inherits this process's BLAS pools, which Dask's spawn would have limited
