@@ -227,8 +227,8 @@ def run_batch(tasks: list[RunTask], *, client=None, resume: bool = False, on_res
         Without a client only: ``progress_for(index)`` returns the progress callback of that run (or ``None``).
     prefetch
         With a client only: a module this process imports in a background thread while the cluster runs
-        the batch (:func:`import_in_background`), e.g. the figures' plotting module, ~1 s that this process
-        would otherwise spend after the runs.
+        the batch (:func:`~momaslope.runs.batch.import_in_background`), e.g. the figures' plotting module,
+        ~1 s that this process would otherwise spend after the runs.
 
     Without a client, a run interrupted by a signal (status ``interrupted``) ends the batch: the outcomes
     returned are those that ran, in task order. With a client, a signal in this process cancels the tasks.
@@ -356,8 +356,9 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
         Seconds to wait for the scheduler.
     start_method
         How a local cluster's workers start: ``"fork"``, ``"spawn"`` or ``"forkserver"``; None:
-        :func:`local_start_method` (fork on Linux). A spawned worker reads its environment afresh (e.g. a
-        ``NUMBA_CACHE_DIR`` set after this process imported Numba); a forked one has this process's.
+        :func:`~momaslope.runs.batch.local_start_method` (fork on Linux). A spawned worker reads its
+        environment afresh (e.g. a ``NUMBA_CACHE_DIR`` set after this process imported Numba); a forked one
+        has this process's.
 
     Raises
     ------
