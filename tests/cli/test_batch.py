@@ -83,6 +83,8 @@ def _free_port() -> int:
     (["--seeds", "1", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "give one or the other"),
     (["--seeds", "1", "--scheduler", "tcp://127.0.0.1:{port}", "--connect-timeout", "0.5"],
      "--scheduler: scheduler tcp://127.0.0.1:{port}: cannot connect"),
+    (["--seeds", "1", "--worker-start", "spawn", "--scheduler", "tcp://127.0.0.1:1"], "--worker-start: the workers"),
+    (["--seeds", "1", "--worker-start", "thread"], "'--worker-start'"),
 ])
 def test_montecarlo_bad_input_one_line_exit_2(tmp_path, capsys, argv, fragment):
     port = _free_port()
@@ -182,3 +184,14 @@ def test_compare_reports_a_run_that_raised_in_its_row_and_draws_the_boxes(tmp_pa
     assert comparison["pid"]["status"] == "completed" and comparison["computed-torque"]["status"] == "error"
     assert comparison["computed-torque"]["failure_cause"].startswith("ScenarioError: field 'integration.engine'")
     assert (out / "comparison.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+def test_montecarlo_on_spawned_workers_equals_the_runs_here(tmp_path, capsys):
+    common = ["montecarlo", "paper", "--seeds", "1..2", "--no-progress", "--no-figures", *SETS]
+    assert main([*common, "--out", str(tmp_path / "here"), "--workers", "0"]) == 0
+    assert main([*common, "--out", str(tmp_path / "spawned"), "--workers", "1", "--worker-start", "spawn"]) == 0
+    here = (tmp_path / "here" / "montecarlo.json").read_text()
+    spawned = json.loads((tmp_path / "spawned" / "montecarlo.json").read_text())
+    for a, b in zip(json.loads(here)["groups"], spawned["groups"], strict=True):
+        assert a["rms_position_error_mm_mean"] == b["rms_position_error_mm_mean"] and b["runs"] == 2

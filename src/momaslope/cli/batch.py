@@ -26,7 +26,7 @@ MAX_RUNS = 10_000
 
 
 def _batch_options(function):
-    """``--workers``, ``--scheduler``, ``--connect-timeout``, ``--progress``."""
+    """``--workers``, ``--scheduler``, ``--connect-timeout``, ``--worker-start``, ``--progress``."""
     for option in reversed([
         click.option("--workers", type=click.IntRange(0, 4096), default=None,
                      help="Worker processes of a local Dask cluster, one thread each [default: the number of "
@@ -36,6 +36,9 @@ def _batch_options(function):
                           "on a file system the workers share)."),
         click.option("--connect-timeout", type=click.FloatRange(0.1, 3600.0), default=10.0, show_default=True,
                      help="Seconds to wait for the scheduler."),
+        click.option("--worker-start", type=click.Choice(["fork", "spawn", "forkserver"]), default=None,
+                     help="How a local cluster's workers start [default: fork on Linux, else Dask's setting]; "
+                          "spawn starts each afresh (its own imports and environment)."),
         click.option("--progress/--no-progress", default=True, show_default=True,
                      help="Show a progress bar of finished runs."),
     ]):
@@ -44,17 +47,21 @@ def _batch_options(function):
 
 
 @contextlib.contextmanager
-def _client(workers, scheduler, timeout_s):
+def _client(workers, scheduler, timeout_s, worker_start=None):
     """The Dask client of a command (``None`` for ``--workers 0``); bad or unreachable addresses are user errors."""
     from ..runs.batch import ClusterError, open_client
     if workers is not None and scheduler is not None:
         raise UserError("--workers and --scheduler: give one or the other (the scheduler's workers do the runs)")
+    if worker_start is not None and scheduler is not None:
+        raise UserError("--worker-start: the workers of a local cluster only (a scheduler's workers are started "
+                        "by whoever runs them)")
     if workers == 0:
         yield None
         return
     stack = contextlib.ExitStack()
     try:
-        client = stack.enter_context(open_client(workers=workers, scheduler=scheduler, timeout_s=timeout_s))
+        client = stack.enter_context(open_client(workers=workers, scheduler=scheduler, timeout_s=timeout_s,
+                                                 start_method=worker_start))
     except ClusterError as exc:
         raise UserError(f"--scheduler: {exc}" if scheduler is not None else str(exc)) from None
     with stack:
@@ -162,7 +169,7 @@ def _out_error(exc: OSError) -> UserError:
 @click.option("--figures/--no-figures", default=False, show_default=True, help="Write each run's PNG figures.")
 @_batch_options
 def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, figures: bool, workers, scheduler,
-                    connect_timeout, progress: bool) -> None:
+                    connect_timeout, worker_start, progress: bool) -> None:
     """Run SCENARIO with several controllers and print one table; writes comparison.json, comparison.png
     (a box per controller) and each run."""
     from ..runs.compare import compare
@@ -172,7 +179,7 @@ def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, f
     resolved = load_scenario(scenario, overrides=extra)
     _check_combinations(resolved, [], names)
     base = Path(out_dir) if out_dir is not None else Path("runs") / f"{resolved.name}-compare"
-    with _client(workers, scheduler, connect_timeout) as client:
+    with _client(workers, scheduler, connect_timeout, worker_start) as client:
         bar = _Progress(len(names), enabled=progress, describe=lambda row: f"{row['controller']}: {_status(row)}")
         try:
             with locked(base):
@@ -215,7 +222,7 @@ def compare_command(scenario: str, controllers: str, out_dir, seed, overrides, f
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Write sweep.png.")
 @_batch_options
 def sweep_command(scenario: str, variations, controller, out_dir, overrides, resume: bool, figures: bool, workers,
-                  scheduler, connect_timeout, progress: bool) -> None:
+                  scheduler, connect_timeout, worker_start, progress: bool) -> None:
     """Run SCENARIO for every combination of --vary values; print one table, write sweep.csv, sweep.json and
     sweep.png."""
     from ..runs.sweep import sweep
@@ -234,7 +241,7 @@ def sweep_command(scenario: str, variations, controller, out_dir, overrides, res
         return f"run {row['run']:3d} {values}: {_status(row)}, RMS pos {_cell(row['rms_position_error_mm'])} mm"
 
     _check_combinations(first, parsed)
-    with _client(workers, scheduler, connect_timeout) as client:
+    with _client(workers, scheduler, connect_timeout, worker_start) as client:
         bar = _Progress(count, enabled=progress, describe=describe)
         try:
             with locked(folder):
@@ -278,7 +285,7 @@ def sweep_command(scenario: str, variations, controller, out_dir, overrides, res
               help="Write montecarlo.png (and sweep.png with --vary).")
 @_batch_options
 def montecarlo_command(scenario: str, seeds: str, controllers, variations, overrides, out_dir, resume: bool,
-                       figures: bool, workers, scheduler, connect_timeout, progress: bool) -> None:
+                       figures: bool, workers, scheduler, connect_timeout, worker_start, progress: bool) -> None:
     """Run SCENARIO over --seeds for every controller and combination of --vary values; write runs.csv (one row
     per run), montecarlo.csv and montecarlo.json (one row per group: runs, failed, and the mean, std, min, max,
     5/50/95 % quantiles of every numeric metric over the completed runs) and the box plots."""
@@ -304,7 +311,7 @@ def montecarlo_command(scenario: str, seeds: str, controllers, variations, overr
                 f"RMS pos {_cell(row.get('rms_position_error_mm'))} mm")
 
     _check_combinations(first, parsed, names or [None])  # every group valid before the cluster starts
-    with _client(workers, scheduler, connect_timeout) as client:
+    with _client(workers, scheduler, connect_timeout, worker_start) as client:
         bar = _Progress(count, enabled=progress, describe=describe)
         try:
             result = montecarlo(first, seed_list, folder, controllers=names, variations=parsed, client=client,

@@ -42,7 +42,7 @@ __all__ = ["benchmark_command"]
 @click.option("--figures/--no-figures", default=True, show_default=True, help="Write benchmark.png.")
 @_batch_options
 def benchmark_command(scenario: str, controllers, conditions_file, seeds: str, overrides, out_dir, resume: bool,
-                      figures: bool, workers, scheduler, connect_timeout, progress: bool) -> None:
+                      figures: bool, workers, scheduler, connect_timeout, worker_start, progress: bool) -> None:
     """Run SCENARIO for every controller under every condition over --seeds; write runs.csv (one row per run),
     benchmark.csv and benchmark.json (one row per controller × condition: runs, failed, and the mean and 95 %
     confidence interval, Student t, of each headline metric over the completed runs), benchmark.png (a heat
@@ -70,7 +70,7 @@ def benchmark_command(scenario: str, controllers, conditions_file, seeds: str, o
         return (f"{row['controller']}, {row['condition']}, seed {row['seed']}: {_status(row)}, "
                 f"RMS pos {_cell(row.get('rms_position_error_mm'))} mm")
 
-    with _client(workers, scheduler, connect_timeout) as client:
+    with _client(workers, scheduler, connect_timeout, worker_start) as client:
         bar = _Progress(count, enabled=progress, describe=describe)
         try:
             with locked(folder):
