@@ -324,8 +324,8 @@ START_METHOD_KEY = "distributed.worker.multiprocessing-method"
 
 def local_start_method() -> str:
     """How the local cluster's nannies start their workers: ``"fork"`` where the platform forks safely (Linux:
-    a forked worker starts in ~0.1 s and inherits this process's imports, a spawned one re-imports Dask and
-    momaslope, ~1 s per batch on 2 cores, measured in benchmarks/bench_overhead.py), else Dask's own setting.
+    a forked worker inherits this process's imports, a spawned one imports Dask and momaslope again; starting
+    and closing two of them, benchmarks/results/worker_start.json), else Dask's own setting.
     A user's explicit ``distributed.worker.multiprocessing-method`` other than Dask's default ``"spawn"`` is
     kept."""
     import multiprocessing

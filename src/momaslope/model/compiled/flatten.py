@@ -235,18 +235,32 @@ class CompiledModel:
     def task_motion(self, zeta, qdot, qddot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(x, ẋ, ẍ (N, 6), J (N, 6, n+2)) at N states ``zeta`` (N, n+5), ``qdot``, ``qddot`` (N, n+2): eqs. (1),
         (2), (5) with ẋ = Jq̇, ẍ = Jq̈ + J̇q̇, in one compiled pass."""
-        zeta = np.ascontiguousarray(zeta, dtype=float)
-        count = zeta.shape[0] if zeta.ndim == 2 else -1
-        arrays = []
-        for name, value, width in (("zeta", zeta, self.n_zeta), ("qdot", qdot, self.n_q), ("qddot", qddot, self.n_q)):
+        checked = self._rows(zeta=(zeta, self.n_zeta), qdot=(qdot, self.n_q), qddot=(qddot, self.n_q))
+        count = checked["zeta"].shape[0]
+        pose, velocity, acceleration = np.empty((count, 6)), np.empty((count, 6)), np.empty((count, 6))
+        jacobian = np.empty((count, 6, self.n_q))
+        task_motion(self.params, self.work, checked["zeta"], checked["qdot"], checked["qddot"], pose, velocity,
+                    acceleration, jacobian)
+        return pose, velocity, acceleration, jacobian
+
+    @staticmethod
+    def _rows(**arrays) -> dict:
+        """{name: C-contiguous float array (N, width)} of ``name=(value, width)``, N = the first one's length.
+
+        Raises
+        ------
+        ModelError
+            Naming the first array whose shape is not (N, width).
+        """
+        first = np.asarray(next(iter(arrays.values()))[0])
+        count = first.shape[0] if first.ndim == 2 else -1
+        checked = {}
+        for name, (value, width) in arrays.items():
             array = np.ascontiguousarray(value, dtype=float)
             if array.shape != (count, width):
                 raise ModelError(f"{name} must have shape (N, {width}) with N = len(zeta), got {array.shape}")
-            arrays.append(array)
-        pose, velocity, acceleration = np.empty((count, 6)), np.empty((count, 6)), np.empty((count, 6))
-        jacobian = np.empty((count, 6, self.n_q))
-        task_motion(self.params, self.work, *arrays, pose, velocity, acceleration, jacobian)
-        return pose, velocity, acceleration, jacobian
+            checked[name] = array
+        return checked
 
     def jacobian_dot_times_qdot(self, zeta, qdot) -> np.ndarray:
         """J̇q̇ (6,)."""
@@ -263,16 +277,10 @@ class CompiledModel:
         ``zeta`` (N, n+5), ``qdot`` (N, n+2), ``tau`` (N, n+2) the total actuator torque (τ + τ_dist, N·m),
         ``f_ext`` (N, 6) F_ext of eq. (6) or None.
         """
-        zeta = np.ascontiguousarray(zeta, dtype=float)
-        count = zeta.shape[0] if zeta.ndim == 2 else -1
-        arrays = {"zeta": (zeta, self.n_zeta), "qdot": (qdot, self.n_q), "tau": (tau, self.n_q),
-                  "f_ext": (np.zeros((max(count, 0), 6)) if f_ext is None else f_ext, 6)}
-        checked = {}
-        for name, (value, width) in arrays.items():
-            array = np.ascontiguousarray(value, dtype=float)
-            if array.shape != (count, width):
-                raise ModelError(f"{name} must have shape (N, {width}) with N = len(zeta), got {array.shape}")
-            checked[name] = array
+        zeta = np.asarray(zeta)
+        count = zeta.shape[0] if zeta.ndim == 2 else 0
+        checked = self._rows(zeta=(zeta, self.n_zeta), qdot=(qdot, self.n_q), tau=(tau, self.n_q),
+                             f_ext=(np.zeros((count, 6)) if f_ext is None else f_ext, 6))
         out = np.empty((count, CONTACT_ROW_SIZE))
         scratch = np.empty(2 * self.n_zeta + 40)
         contact_rows(self.params, self.work, checked["zeta"], checked["qdot"], checked["tau"], checked["f_ext"],
