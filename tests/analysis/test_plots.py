@@ -215,3 +215,44 @@ def test_plot_all_writes_every_figure(short_run, tmp_path):
             assert image.format == "PNG" and image.size[0] in (768, 840)
             assert np.asarray(image.convert("L")).min() < 100, f"{path.name}: something drawn"
     assert sorted(item.name for item in tmp_path.iterdir()) == sorted(path.name for path in paths)
+
+
+def _time_plot_by_hand(path, time, series, labels, ylabel, title, events):
+    """What ``plots._time_plot`` draws, with Matplotlib's defaults only: the constrained layout run by
+    ``savefig``, the legend in the layout at ``loc="best"``, the title placed by Matplotlib's own search, the
+    renderer's own mathtext parser."""
+    figure = Figure(figsize=(7.0, 3.6), dpi=120, layout="constrained")
+    FigureCanvasAgg(figure)
+    axis = figure.subplots()
+    for (x, y), label in zip(decimate_series(time, series, buckets=840), labels):
+        axis.plot(x, y, linewidth=1.1, label=label)
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(ylabel)
+    axis.set_title(title, fontsize=10)
+    axis.grid(True, alpha=0.3)
+    axis.set_xlim(time[0], time[-1])
+    axis.legend(loc="best", fontsize=8, ncol=len(labels))
+    for when, text in events:
+        axis.axvline(when, color="0.5", linestyle=":", linewidth=1.0)
+        axis.annotate(text, (when, 1.0), xycoords=("data", "axes fraction"), fontsize=8, color="0.3",
+                      xytext=(3, -10), textcoords="offset points")
+    figure.savefig(path, dpi=120)
+    return path
+
+
+def test_time_plot_is_matplotlibs_default_drawing(tmp_path):
+    """The shortcuts of ``plots`` (one layout pass, the legend out of the layout, the title at its default
+    place, one mathtext parser for every figure) change no pixel: drawn twice, so that the second figure's
+    ``$...$`` labels come from the shared parser's cache, against Matplotlib's defaults."""
+    rng = np.random.default_rng(3)
+    time = np.linspace(0.0, 12.0, 2401)
+    series = np.cumsum(rng.standard_normal((3, time.size)), axis=1) * 1e-2
+    labels = [r"$\dot e_x$", r"$\dot e_y$", r"$\tau_{\theta_1}$"]
+    events = [(6.0, "F_ext 10 N")]
+    args = (time, series, labels, "velocity error (mm/s)", "paper / anfc: Fig. 4(e)", events)
+    for name in ("first.png", "second.png"):
+        plots._time_plot(tmp_path / name, *args)
+    _time_plot_by_hand(tmp_path / "reference.png", *args)
+    reference = np.asarray(Image.open(tmp_path / "reference.png"))
+    for name in ("first.png", "second.png"):
+        np.testing.assert_array_equal(np.asarray(Image.open(tmp_path / name)), reference, err_msg=name)

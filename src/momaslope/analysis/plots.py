@@ -5,7 +5,10 @@ nothing here selects a backend or keeps global figure state; every function writ
 path. Each figure is laid out once, its legends are placed once (where ``loc="best"`` puts them), and it is
 drawn once (``savefig`` would lay out and draw twice, and search for the best legend place in every pass); a
 long series is drawn from its per-pixel-column extremes (:mod:`momaslope.analysis.decimate`), which
-rasterise like the whole series.
+rasterise like the whole series. The figures share one mathtext parser (each Agg renderer would parse the
+same ``$...$`` labels again), a legend inside its axes stays out of the layout, and a title sits at the axes'
+top (the default place, without Matplotlib's search for top tick labels): the same pixels, ~12 % less time
+(benchmarks/bench_figures.py).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.mathtext import MathTextParser
 
 from ..model.contact import CONTACT_NAMES
 from ..sim.log_layout import CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
@@ -34,13 +38,24 @@ _EULER_LABELS = (r"$\phi$", r"$\theta$", r"$\psi$")
 
 
 _DPI = 120  # of every PNG; the figures are made at it, so the layout is computed once, at the resolution drawn
+#: One parser for every figure's mathtext: Matplotlib caches parses per parser, and each Agg renderer has its own.
+_MATHTEXT = MathTextParser("path")
 
 
 def _figure(width_in: float, height_in: float) -> Figure:
-    """A figure of the given size at 120 dpi under the constrained layout, on its own Agg canvas."""
+    """A figure of the given size at 120 dpi under the constrained layout, on its own Agg canvas (whose
+    renderer uses the shared mathtext parser, where the renderer has one)."""
     figure = Figure(figsize=(width_in, height_in), dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(figure)
+    renderer = FigureCanvasAgg(figure).get_renderer()
+    if hasattr(renderer, "mathtext_parser"):
+        renderer.mathtext_parser = _MATHTEXT
     return figure
+
+
+def _title(axis, text: str) -> None:
+    """The axes' title at its default place (y = 1, above the axes); given explicitly, Matplotlib skips its
+    search for top tick labels to clear, which the figures here do not have (and which costs a tick pass)."""
+    axis.set_title(text, fontsize=10, y=1.0)
 
 
 def _buckets(figure: Figure) -> int:
@@ -50,8 +65,11 @@ def _buckets(figure: Figure) -> int:
 
 def _legend(axis, **options):
     """A legend to be placed where Matplotlib's ``loc="best"`` puts it, worked out once by ``_save``
-    (Matplotlib would redo that search, over every vertex of every line, in each layout pass and the draw)."""
-    return axis.legend(loc="upper right", **options)
+    (Matplotlib would redo that search, over every vertex of every line, in each layout pass and the draw).
+    It lies inside its axes, so it is left out of the layout (which would measure it for nothing)."""
+    legend = axis.legend(loc="upper right", **options)
+    legend.set_in_layout(False)
+    return legend
 
 
 def _save(figure: Figure, path: Path, best=()) -> Path:
@@ -100,7 +118,7 @@ def _time_plot(path: Path, time, series, labels, ylabel, title, events=(), limit
                 axis.axhline(sign * limits[index], color=line.get_color(), linestyle="--", linewidth=0.7, alpha=0.6)
     axis.set_xlabel("time (s)")
     axis.set_ylabel(ylabel)
-    axis.set_title(title, fontsize=10)
+    _title(axis, title)
     axis.grid(True, alpha=0.3)
     axis.set_xlim(time[0], time[-1]) if len(time) > 1 else None
     legend = _legend(axis, fontsize=8, ncol=min(len(labels), 6))
@@ -181,7 +199,7 @@ def plot_contact(path: Path, result: Result, *, friction: float, title: str = ""
     axes[2].axhline(0.0, color="k", linewidth=0.8)
     axes[2].set_ylabel("ZMP margin (mm)")
     axes[2].set_xlabel("time (s)")
-    axes[0].set_title(f"{title}contact forces and margins (from the logged samples)", fontsize=10)
+    _title(axes[0], f"{title}contact forces and margins (from the logged samples)")
     legends = []
     for axis in axes:
         axis.grid(True, alpha=0.3)
