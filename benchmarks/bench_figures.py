@@ -6,13 +6,17 @@ Run: `.venv/bin/python benchmarks/bench_figures.py [--result PICKLE] [--before R
 - ``--result PICKLE``: the paper run's Result, pickled; simulated (and saved there) when the file is missing,
   so repeated measurements need not rerun the 12 s simulation. Without it the run is simulated.
 - ``--before REV``: also time ``analysis/plots.py`` as it was at git revision REV (loaded beside today's
-  package, so it must import only names that still exist), alternating with today's code in each repeat.
+  package, so it must import only names that still exist), alternating with today's code.
 - A second case, ``long_log``: the same log laid end to end ten times (a 120 s log at the same sampling), where
   the decimation for drawing is what keeps the figures' cost flat.
 
-Each figure's time is the interval between consecutive PNGs being finished (their modification times, at the
-kernel's clock tick, a few ms); the totals are wall and process CPU time. Each number is the minimum over the
-repeats: the machine is shared, and the load average is recorded at the start and the end.
+Each code is timed in processes of its own (``--repeats`` of them, alternating the codes), because codes sharing
+a process share Matplotlib's caches (its mathtext parses, text extents, fonts) and so disturb each other. In
+each process: one first call (``first_call_s``: fonts and Matplotlib's caches still empty, as in the single
+``plot_all`` of ``momaslope run``), then three calls, whose best is the process's figure (a worker that draws
+run after run). Each figure's time is the interval between consecutive PNGs being finished (their modification
+times, at the kernel's clock tick, a few ms); the totals are wall and process CPU time. Each number is the
+minimum over the processes: the machine is shared, and the load average is recorded at the start and the end.
 """
 
 from __future__ import annotations
@@ -90,64 +94,96 @@ def time_figures(module, result: Result, out_dir: Path, options: dict) -> tuple[
     return figures, wall, cpu
 
 
-def measure(codes: dict, result: Result, options: dict, repeats: int) -> dict:
-    """Per code: each figure's, the wall and the CPU time, minimum over ``repeats`` alternating calls (after
-    one warm-up call each: imports, fonts, Matplotlib's caches)."""
-    folders = {name: Path(tempfile.mkdtemp(prefix=f"figures-{name}-")) for name in codes}
-    for name, module in codes.items():
-        module.plot_all(result, folders[name], **options)
+def _process_times(module, result: Result, options: dict, calls: int) -> dict:
+    """In this process: the first call of ``module.plot_all`` and ``calls`` more, as (figures, wall, CPU)."""
+    folder = Path(tempfile.mkdtemp(prefix="figures-"))
+    first = time_figures(module, result, folder, options)
+    return {"first": first, "later": [time_figures(module, result, folder, options) for _ in range(calls)]}
+
+
+def _child(code: str, result_path: Path, long_log: bool) -> None:
+    """``--child``: time one code in this fresh process and print the times as JSON."""
+    module = plots if code == "after" else plots_at(code)
+    with result_path.open("rb") as file:
+        result = pickle.load(file)
+    if long_log:
+        result = laid_end_to_end(result, 10)
+    print(json.dumps(_process_times(module, result, paper_options(result), calls=3)))
+
+
+def measure(codes: dict, result_path: Path, repeats: int, long_log: bool = False) -> dict:
+    """Per code (``{"after": None, "before": REV}``): each figure's, the wall and the CPU time of the best later
+    call, and the first call's wall time, minimum over ``repeats`` processes per code, alternating."""
     runs = {name: [] for name in codes}
     for _ in range(repeats):
-        for name, module in codes.items():
-            runs[name].append(time_figures(module, result, folders[name], options))
+        for name, revision in codes.items():
+            command = [sys.executable, __file__, "--child", revision or "after", "--result", str(result_path)]
+            output = subprocess.run(command + (["--long-log"] if long_log else []), capture_output=True, text=True,
+                                    check=True).stdout
+            runs[name].append(json.loads(output.splitlines()[-1]))
     summary = {}
-    for name, items in runs.items():
-        summary[name] = {"figures_s": {figure: round(min(item[0][figure] for item in items), 4)
-                                       for figure in items[0][0]},
-                         "total_s": round(min(item[1] for item in items), 4),
-                         "total_cpu_s": round(min(item[2] for item in items), 4),
-                         "total_s_each_repeat": [round(item[1], 3) for item in items]}
+    for name, processes in runs.items():
+        later = [call for process in processes for call in process["later"]]
+        summary[name] = {"figures_s": {figure: round(min(call[0][figure] for call in later), 4)
+                                       for figure in later[0][0]},
+                         "total_s": round(min(call[1] for call in later), 4),
+                         "total_cpu_s": round(min(call[2] for call in later), 4),
+                         "total_s_each_repeat": [round(min(call[1] for call in process["later"]), 3)
+                                                 for process in processes],
+                         "first_call_s": round(min(process["first"][1] for process in processes), 4),
+                         "first_call_s_each_repeat": [round(process["first"][1], 3) for process in processes]}
     return summary
+
+
+def paper_options(result: Result) -> dict:
+    """``plot_all``'s options for the paper scenario's ``result``, as ``momaslope run`` passes them."""
+    scenario = load_scenario(SCENARIO)
+    force = scenario.disturbances.force
+    return dict(n_joints=result.layout.n_joints, torque_limits=load_robot(scenario.robot).torque_limits,
+                title=f"{scenario.name} / {scenario.controller.name}",
+                events=[(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else [],
+                friction=scenario.ground.friction)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--result", type=Path, help="pickled Result of the paper run (made when missing)")
     parser.add_argument("--before", help="git revision whose analysis/plots.py to time as well")
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=5, help="processes per code")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    parser.add_argument("--long-log", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.child:
+        _child(args.child, args.result, args.long_log)
+        return
 
     load_start = os.getloadavg()
-    result = paper_result(args.result)
-    scenario = load_scenario(SCENARIO)
-    force = scenario.disturbances.force
-    options = dict(n_joints=result.layout.n_joints,
-                   torque_limits=load_robot(scenario.robot).torque_limits,
-                   title=f"{scenario.name} / {scenario.controller.name}",
-                   events=[(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else [],
-                   friction=scenario.ground.friction)
-    codes = {"after": plots}
+    result_path = args.result or Path(tempfile.mkdtemp(prefix="figures-result-")) / "paper.pkl"
+    result = paper_result(result_path)
+    codes = {"after": None}
     if args.before:
-        codes["before"] = plots_at(args.before)
-    paper = measure(codes, result, options, args.repeats)
-    long_result = laid_end_to_end(result, 10)
-    long_log = measure(codes, long_result, options, max(args.repeats // 2, 1))
+        codes["before"] = args.before
+    paper = measure(codes, result_path, args.repeats)
+    long_log = measure(codes, result_path, max(args.repeats // 2, 1), long_log=True)
 
     record = {"machine": machine(), "commit": commit(), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "load_average": list(load_start), "load_average_end": list(os.getloadavg()),
               "scenario": SCENARIO, "samples": int(result.time.size), "repeats": args.repeats,
-              **paper["after"], "long_log": {"samples": int(long_result.time.size), **long_log["after"]}}
+              **paper["after"], "long_log": {"samples": int(result.time.size) * 10, **long_log["after"]}}
     if args.before:
         record["before"] = {"revision": args.before, **paper["before"]}
         record["speedup_wall"] = round(paper["before"]["total_s"] / paper["after"]["total_s"], 3)
         record["speedup_cpu"] = round(paper["before"]["total_cpu_s"] / paper["after"]["total_cpu_s"], 3)
+        record["speedup_first_call"] = round(paper["before"]["first_call_s"] / paper["after"]["first_call_s"], 3)
         record["long_log"]["before"] = long_log["before"]
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "figures.json").write_text(json.dumps(record, indent=2, ensure_ascii=False) + "\n")
-    print(json.dumps({key: record[key] for key in ("load_average", "samples", "total_s", "total_cpu_s")}))
+    print(json.dumps({key: record[key] for key in ("load_average", "samples", "total_s", "total_cpu_s",
+                                                    "first_call_s")}))
     if args.before:
         print(f"before {paper['before']['total_s']:.2f} s, after {paper['after']['total_s']:.2f} s wall "
-              f"(×{record['speedup_wall']:.2f}; CPU ×{record['speedup_cpu']:.2f})")
+              f"(×{record['speedup_wall']:.2f}; CPU ×{record['speedup_cpu']:.2f}); first call "
+              f"{paper['before']['first_call_s']:.2f} s vs {paper['after']['first_call_s']:.2f} s")
 
 
 if __name__ == "__main__":
