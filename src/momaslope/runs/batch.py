@@ -50,7 +50,7 @@ TIMING_KEYS = ("wall_time_s", "real_time_factor", "compile_time_s")
 
 #: A Dask task takes runs of a batch until their predicted simulation time
 #: (:func:`~momaslope.sim.resources.estimate_resources`) reaches this many seconds, so that the scheduler's cost
-#: per task (10–15 ms measured on 2 cores, ``benchmarks/results/batch_speedup.json``) stays a small share of a
+#: per task (the round trip of an empty task, ~15 ms on 2 cores, ``benchmarks/results/batch.json``) stays a small share of a
 #: task even for very short runs. A run predicted to take longer is a task of its own.
 TASK_TARGET_S = 0.5
 #: ... but at least this many tasks per worker where the batch has the runs for it, so that no worker waits long
