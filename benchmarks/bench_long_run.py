@@ -22,10 +22,10 @@ from momaslope.sim.resources import estimate_resources
 from momaslope.sim.scenario import load_scenario
 duration, out = float(sys.argv[1]), sys.argv[2]
 scenario = load_scenario("paper", overrides=['controller.name="pid"', f"duration_s={duration}"])
-estimate = estimate_resources(scenario)
 start = time.perf_counter()
-build_run(scenario)  # the build alone (then again inside run_to_folder)
+setup = build_run(scenario)  # the build alone (then again, from the build cache, inside run_to_folder)
 build_s = time.perf_counter() - start
+estimate = estimate_resources(scenario, setup.engine)
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 start, cpu = time.perf_counter(), time.process_time()
 report = run_to_folder(scenario, out, figures=False)
