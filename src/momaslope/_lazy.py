@@ -7,9 +7,25 @@ its ``__getattr__`` and ``__dir__`` here.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import threading
 
-__all__ = ["lazy_exports"]
+__all__ = ["lazy_exports", "in_background"]
+
+
+def in_background(function, *, name: str) -> threading.Thread:
+    """Call ``function()`` in a daemon thread (started, and returned for ``join``): work this process needs
+    later (imports, fonts) done while its main thread waits in code that releases the GIL (the compiled
+    loops' kernels) or on other processes (a cluster's workers). An exception is dropped: the main thread's
+    own later call (the real import) raises it where the user sees it."""
+
+    def call():
+        with contextlib.suppress(Exception):
+            function()
+    thread = threading.Thread(target=call, name=name, daemon=True)
+    thread.start()
+    return thread
 
 
 def lazy_exports(package: str, exports: dict[str, str]):

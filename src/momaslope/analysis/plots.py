@@ -26,7 +26,7 @@ from ..sim.log_layout import CONTACT_DEMAND, CONTACT_NORMAL, CONTACT_ZMP_MARGIN
 from ..sim.result import Result
 from .decimate import decimate_path, decimate_series
 
-__all__ = ["FIGURES", "CONTACT_FIGURE", "plot_all", "plot_locus", "plot_contact"]
+__all__ = ["FIGURES", "CONTACT_FIGURE", "plot_all", "plot_locus", "plot_contact", "load_fonts"]
 
 #: The figures :func:`plot_all` writes into a run folder: the paper's Fig. 4(a)–(f), then the torques.
 FIGURES = ("fig4a_locus.png", "fig4b_disturbance.png", "fig4c_position_error.png", "fig4d_euler_error.png",
@@ -93,6 +93,21 @@ def _save(figure: Figure, path: Path, best=()) -> Path:
                 legend.set_loc(((corner[0] - anchor.x0) / anchor.width, (corner[1] - anchor.y0) / anchor.height))
         figure.canvas.print_png(path, pil_kwargs={"compress_level": 3})
     return path
+
+
+def load_fonts() -> None:
+    """Draw one small figure off screen with the figures' text (tick labels, mathtext, a legend, an
+    annotation): loads the fonts and fills Matplotlib's font caches, the ~0.2 s the first :func:`plot_all`
+    of a process would otherwise pay. :func:`momaslope.run_to_folder` calls it in a background thread while
+    the run simulates."""
+    figure = _figure(2.0, 1.5)
+    axis = figure.subplots()
+    axis.plot([0.0, 1.0], [0.0, 1.0], label=r"$\dot e_{x}$")
+    axis.set_xlabel("time (s)")
+    _title(axis, "fonts")
+    _legend(axis, fontsize=8)
+    axis.annotate("F_ext", (0.5, 0.5), fontsize=8)
+    figure.canvas.draw()
 
 
 def _mark_events(axis, events):

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._extras import require
+from .._lazy import in_background
 from ..sim.scenario import Scenario, scenario_to_toml
 from ..sim.result import RunStatus
 from .folders import METRICS
@@ -180,15 +181,10 @@ BATCH_PLOTS = "momaslope.analysis.batch_plots"
 
 
 def import_in_background(module: str) -> threading.Thread:
-    """Import ``module`` in a daemon thread and return it. An import error is left for the real import in
-    the caller's thread to raise (with its message where the user sees it)."""
-
-    def load():
-        with contextlib.suppress(Exception):
-            importlib.import_module(module)
-    thread = threading.Thread(target=load, name=f"import {module}", daemon=True)
-    thread.start()
-    return thread
+    """Import ``module`` in a daemon thread and return it (``momaslope._lazy.in_background``). An import
+    error is left for the real import in the caller's thread to raise (with its message where the user sees
+    it)."""
+    return in_background(lambda: importlib.import_module(module), name=f"import {module}")
 
 
 def _resumed(task: RunTask, index: int) -> RunOutcome | None:

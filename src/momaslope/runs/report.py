@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._lazy import in_background
 from ..sim.build import build_run
 from ..sim.run import run_scenario
 from ..sim.scenario import Scenario, scenario_to_toml
@@ -81,9 +82,30 @@ def result_to_folder(scenario: Scenario, setup, result: Result, out_dir: str | P
                         controller_label=controller_label)
 
 
+def _prepare_figures() -> None:
+    from ..analysis.plots import load_fonts
+    load_fonts()
+
+
 def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool,
                  controller_label: str | None = None) -> RunReport:
-    """scenario.toml, then ``run()`` (the Result), then its time series, metrics and figures, staged in ``folder``."""
+    """scenario.toml, then ``run()`` (the Result), then its time series, metrics and figures, staged in ``folder``.
+
+    With ``figures``, the figures' module is imported and its fonts loaded in a background thread while
+    ``run()`` simulates (~0.8 s that would otherwise follow the run; the compiled loops release the GIL);
+    the thread is joined before anything is drawn, and before this returns.
+    """
+    preparing = in_background(_prepare_figures, name="prepare figures") if figures else None
+    try:
+        return _write_run(folder, scenario, setup, run, figures=figures, controller_label=controller_label,
+                          preparing=preparing)
+    finally:
+        if preparing is not None:
+            preparing.join()
+
+
+def _write_run(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool, controller_label,
+               preparing) -> RunReport:
     with folder.staged():  # any error: nothing of this run is left in the folder
         folder.file(SCENARIO).write_text(scenario_to_toml(scenario))
         result = run()
@@ -96,6 +118,7 @@ def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figure
         write_metrics(folder.file(METRICS), metrics)
         interrupted = result.status == RunStatus.INTERRUPTED  # keep the log; skip the slow figures
         if figures and result.time.size > 1 and not interrupted:
+            preparing.join()  # Matplotlib is not thread-safe: the background thread has finished with it
             from ..analysis.plots import plot_all
             force = scenario.disturbances.force
             events = [(force.start_s, f"F_ext {force.force_n[0]:g} N")] if force.enabled else []

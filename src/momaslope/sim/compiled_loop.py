@@ -140,7 +140,7 @@ def _condition_number(jacobian):
     return np.linalg.cond(jacobian)
 
 
-@allocating
+@allocating(nogil=True)  # other threads run meanwhile (e.g. the figures' imports, momaslope.runs.report)
 def _loop(params, work, state, plan, begin, end, logged, segments, segment_step, disturbances, law, law_work,
           measures_force, model_params, model_work, integral, g, held, g_step, limits, log, offsets, applied, io):
     """Run control steps ``begin`` ≤ k < ``end`` (k = plan.steps is the final sample), continuing a run whose

@@ -52,7 +52,7 @@ class PeriodPlan(NamedTuple):
     first_call: int
 
 
-@kernel
+@kernel(nogil=True)  # other threads run meanwhile, as in the compiled loop
 def _periods(step1, step2, model_address, data_address, arrays, index, yaw, params, work, law, law_work,
              model_params, model_work, segments, segment_step, noise, noise_step, force, force_window, plan, begin,
              end, measures_force, integral, g, g_step, slip_distance, io, scratch):
