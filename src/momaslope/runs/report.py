@@ -106,6 +106,7 @@ def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figure
 
 def _write_run(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool, controller_label,
                preparing) -> RunReport:
+    """:func:`_into_folder`'s files, with ``preparing`` (the figures' thread, or None) joined before drawing."""
     with folder.staged():  # any error: nothing of this run is left in the folder
         folder.file(SCENARIO).write_text(scenario_to_toml(scenario))
         result = run()
