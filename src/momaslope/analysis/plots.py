@@ -7,8 +7,8 @@ drawn once (``savefig`` would lay out and draw twice, and search for the best le
 long series is drawn from its per-pixel-column extremes (:mod:`momaslope.analysis.decimate`), which
 rasterise like the whole series. The figures share one mathtext parser (each Agg renderer would parse the
 same ``$...$`` labels again), a legend inside its axes stays out of the layout, and a title sits at the axes'
-top (the default place, without Matplotlib's search for top tick labels): the same pixels, ~12 % less time
-(benchmarks/bench_figures.py).
+top (the default place, without Matplotlib's search for top tick labels): the same pixels in less time
+(benchmarks/results/figures.json).
 """
 
 from __future__ import annotations

@@ -97,16 +97,15 @@ def _into_folder(folder: OutputFolder, scenario: Scenario, setup, run, *, figure
     """
     preparing = in_background(_prepare_figures, name="prepare figures") if figures else None
     try:
-        return _write_run(folder, scenario, setup, run, figures=figures, controller_label=controller_label,
-                          preparing=preparing)
+        return _write_run(folder, scenario, setup, run, controller_label=controller_label, preparing=preparing)
     finally:
         if preparing is not None:
             preparing.join()
 
 
-def _write_run(folder: OutputFolder, scenario: Scenario, setup, run, *, figures: bool, controller_label,
-               preparing) -> RunReport:
-    """:func:`_into_folder`'s files, with ``preparing`` (the figures' thread, or None) joined before drawing."""
+def _write_run(folder: OutputFolder, scenario: Scenario, setup, run, *, controller_label, preparing) -> RunReport:
+    """:func:`_into_folder`'s files; the figures where ``preparing`` (their thread, joined before drawing) is
+    not None."""
     with folder.staged():  # any error: nothing of this run is left in the folder
         folder.file(SCENARIO).write_text(scenario_to_toml(scenario))
         result = run()
@@ -118,7 +117,7 @@ def _write_run(folder: OutputFolder, scenario: Scenario, setup, run, *, figures:
         write_timeseries(folder.file(TIMESERIES), result)
         write_metrics(folder.file(METRICS), metrics)
         interrupted = result.status == RunStatus.INTERRUPTED  # keep the log; skip the slow figures
-        if figures and result.time.size > 1 and not interrupted:
+        if preparing is not None and result.time.size > 1 and not interrupted:
             preparing.join()  # Matplotlib is not thread-safe: the background thread has finished with it
             from ..analysis.plots import plot_all
             force = scenario.disturbances.force
