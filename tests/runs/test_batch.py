@@ -146,6 +146,17 @@ def test_local_workers_are_forked_with_one_blas_thread_and_this_process_gets_its
         assert local_start_method() == "forkserver"                        # a user's explicit choice is kept
 
 
+def test_a_start_method_the_platform_lacks_is_refused_before_any_cluster_starts(monkeypatch):
+    # the methods allowed are multiprocessing's own list for this platform (e.g. only "spawn" on Windows)
+    import multiprocessing
+    from momaslope.runs import batch
+    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    monkeypatch.setattr(batch, "require", lambda *args: pytest.fail("the check comes first"))
+    with pytest.raises(ValueError, match=r"one of 'spawn' or None, got 'fork'"):
+        with batch.open_client(start_method="fork"):
+            pass
+
+
 def _imported_by_prefetch(tmp_path, monkeypatch, client, name):
     (tmp_path / f"{name}.py").write_text("LOADED = True\n")
     monkeypatch.syspath_prepend(str(tmp_path))

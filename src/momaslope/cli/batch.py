@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import multiprocessing
 import sys
 from pathlib import Path
 
@@ -36,7 +37,7 @@ def _batch_options(function):
                           "on a file system the workers share)."),
         click.option("--connect-timeout", type=click.FloatRange(0.1, 3600.0), default=10.0, show_default=True,
                      help="Seconds to wait for the scheduler."),
-        click.option("--worker-start", type=click.Choice(["fork", "spawn", "forkserver"]), default=None,
+        click.option("--worker-start", type=click.Choice(multiprocessing.get_all_start_methods()), default=None,
                      help="How a local cluster's workers start [default: fork on Linux, else Dask's setting]; "
                           "spawn starts each afresh (its own imports and environment)."),
         click.option("--progress/--no-progress", default=True, show_default=True,

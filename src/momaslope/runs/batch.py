@@ -23,6 +23,7 @@ import contextlib
 import hashlib
 import importlib
 import json
+import multiprocessing
 import os
 import threading
 import time
@@ -324,7 +325,6 @@ def local_start_method() -> str:
     and closing two of them, benchmarks/results/worker_start.json), else Dask's own setting.
     A user's explicit ``distributed.worker.multiprocessing-method`` other than Dask's default ``"spawn"`` is
     kept."""
-    import multiprocessing
     import sys
 
     import dask
@@ -351,7 +351,8 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     timeout_s
         Seconds to wait for the scheduler.
     start_method
-        How a local cluster's workers start: ``"fork"``, ``"spawn"`` or ``"forkserver"``; None:
+        How a local cluster's workers start: one of ``multiprocessing.get_all_start_methods()`` (``"fork"``,
+        ``"spawn"``, ``"forkserver"`` on Linux); None:
         :func:`~momaslope.runs.batch.local_start_method` (fork on Linux). A spawned worker reads its
         environment afresh (e.g. a ``NUMBA_CACHE_DIR`` set after this process imported Numba); a forked one
         has this process's.
@@ -363,8 +364,9 @@ def open_client(*, workers: int | None = None, scheduler: str | None = None, war
     """
     import logging
 
-    if start_method not in (None, "fork", "spawn", "forkserver"):
-        raise ValueError(f"start_method must be 'fork', 'spawn', 'forkserver' or None, got {start_method!r}")
+    methods = multiprocessing.get_all_start_methods()   # this platform's: fork, spawn, forkserver on Linux
+    if start_method is not None and start_method not in methods:
+        raise ValueError(f"start_method must be one of {', '.join(map(repr, methods))} or None, got {start_method!r}")
     require("batch", "a Dask cluster (--workers N or --scheduler)")
     import dask
     from distributed import Client, LocalCluster
