@@ -18,7 +18,9 @@ their ``metrics.json``) and ``fixed_s`` = total − sum / W, what the command sp
 simulation (starting, the cluster, each worker's first run, the summary files and figure). The speed-up of the
 second worker is total(1) / total(2); ``speedup_without_fixed_costs`` = 2 · sum(1) / sum(2) is the most the
 runs alone allow (with two workers each simulation is slower on a machine whose two CPUs are not independent),
-and ``two_process_throughput`` is ``bench_cpu_scaling.py``'s ratio measured in each repetition.
+``two_process_throughput`` is ``bench_cpu_scaling.py``'s ratio measured in each repetition, and
+``plain_processes`` times the batch's runs without Dask: eight of them one after the other in one process (after
+an untimed first), alone and then in two such processes at once (the mean ``wall_time_s`` of a run).
 """
 
 from __future__ import annotations
@@ -39,6 +41,24 @@ from bench_overhead import HERE, _env  # noqa: E402
 
 DASK = Path(sys.executable).with_name("dask")
 OVERRIDES = ["--set", "duration_s=1.5", "--set", 'integration.method="semi-implicit-euler"']
+
+
+PLAIN_RUNS = """
+import json
+from momaslope.sim.run import run_scenario
+from momaslope.sim.scenario import load_scenario
+base = load_scenario("paper", overrides=["duration_s=1.5", 'integration.method="semi-implicit-euler"'])
+run_scenario(base)
+print(json.dumps([run_scenario(base.with_({"seed": seed})).wall_time_s for seed in range(1, 9)]))
+"""
+
+
+def _plain_processes(count: int) -> float:
+    """Mean simulation time (s) of a run in ``count`` processes running eight runs each at once, without Dask."""
+    started = [subprocess.Popen([sys.executable, "-c", PLAIN_RUNS], stdout=subprocess.PIPE, text=True, env=_env(HERE))
+               for _ in range(count)]
+    walls = [wall for process in started for wall in json.loads(process.communicate()[0].strip().splitlines()[-1])]
+    return sum(walls) / len(walls)
 
 
 def _montecarlo(seeds: int, where: list[str]) -> dict:
@@ -85,10 +105,13 @@ def _with_fixed(sample: dict, workers: int) -> dict:
 
 def measure(repeat: int, seeds: int, log) -> dict:
     samples = {mode: {1: [], 2: []} for mode in ("local", "resident_first", "resident")}
-    throughput = []
+    throughput, plain = [], {"one_process_mean_s": [], "two_processes_mean_s": []}
     for index in range(repeat):
         alone, together = _processes(1)[0], max(_processes(2))
         throughput.append(2.0 * alone / together)
+        log(f"repetition {index + 1}/{repeat}: the runs in plain processes")
+        plain["one_process_mean_s"].append(_plain_processes(1))
+        plain["two_processes_mean_s"].append(_plain_processes(2))
         for workers in (1, 2):
             log(f"repetition {index + 1}/{repeat}, {workers} worker(s): local cluster")
             samples["local"][workers].append(_montecarlo(seeds, ["--workers", str(workers)]))
@@ -102,7 +125,8 @@ def measure(repeat: int, seeds: int, log) -> dict:
                                                             key=lambda sample: sample["total_s"]))
                 finally:
                     cluster.close()
-    report: dict = {"two_process_throughput_each_repeat": throughput}
+    report: dict = {"two_process_throughput_each_repeat": throughput,
+                    "plain_processes": {**{key: min(values) for key, values in plain.items()}, "each_repeat": plain}}
     for mode, by_workers in samples.items():
         best = {f"workers_{workers}": _with_fixed(min(values, key=lambda sample: sample["total_s"]), workers)
                 for workers, values in by_workers.items()}
