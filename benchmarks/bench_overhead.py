@@ -146,11 +146,14 @@ def phases(src: Path) -> dict | None:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def batch(src: Path, workers: int, seeds: int) -> dict:
+def batch(src: Path, workers: int, seeds: int, where: list[str] | None = None) -> dict:
+    """The montecarlo of ``seeds`` 1.5 s runs on ``workers`` workers: a local cluster of the command's own, or
+    ``where`` (e.g. ``["--scheduler", ADDRESS]`` of a cluster with that many workers)."""
+    where = ["--workers", str(workers)] if where is None else where
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "mc"
         total = _timed(_command(src, "montecarlo", "paper", "--seeds", f"1..{seeds}", "--set", "duration_s=1.5",
-                                "--set", 'integration.method="semi-implicit-euler"', "--workers", str(workers),
+                                "--set", 'integration.method="semi-implicit-euler"', *where,
                                 "--out", str(out)), _env(src))
         runs = [json.loads(path.read_text()) for path in out.glob("**/metrics.json")]
     simulated = sum(metrics["wall_time_s"] for metrics in runs)

@@ -37,10 +37,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from _common import RESULTS, commit, machine  # noqa: E402
 from bench_cpu_scaling import _processes  # noqa: E402
-from bench_overhead import HERE, _env  # noqa: E402
+from bench_overhead import HERE, _env, batch  # noqa: E402
 
 DASK = Path(sys.executable).with_name("dask")
-OVERRIDES = ["--set", "duration_s=1.5", "--set", 'integration.method="semi-implicit-euler"']
 
 
 PLAIN_RUNS = """
@@ -59,19 +58,6 @@ def _plain_processes(count: int) -> float:
                for _ in range(count)]
     walls = [wall for process in started for wall in json.loads(process.communicate()[0].strip().splitlines()[-1])]
     return sum(walls) / len(walls)
-
-
-def _montecarlo(seeds: int, where: list[str]) -> dict:
-    """One ``montecarlo`` command (its own process); its wall time and its runs' summed simulation time."""
-    with tempfile.TemporaryDirectory() as folder:
-        out = Path(folder) / "mc"
-        command = [sys.executable, "-m", "momaslope.cli", "montecarlo", "paper", "--seeds", f"1..{seeds}", *OVERRIDES,
-                   *where, "--out", str(out), "--no-progress"]
-        start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=_env(HERE))
-        total = time.perf_counter() - start
-        runs = [json.loads(path.read_text()) for path in out.glob("**/metrics.json")]
-    return {"total_s": total, "runs": len(runs), "sum_wall_time_s": sum(run["wall_time_s"] for run in runs)}
 
 
 class ResidentCluster:
@@ -114,14 +100,14 @@ def measure(repeat: int, seeds: int, log) -> dict:
         plain["two_processes_mean_s"].append(_plain_processes(2))
         for workers in (1, 2):
             log(f"repetition {index + 1}/{repeat}, {workers} worker(s): local cluster")
-            samples["local"][workers].append(_montecarlo(seeds, ["--workers", str(workers)]))
+            samples["local"][workers].append(batch(HERE, workers, seeds))
             with tempfile.TemporaryDirectory() as folder:
                 log(f"repetition {index + 1}/{repeat}, {workers} worker(s): resident cluster")
                 cluster = ResidentCluster(workers, Path(folder))
                 try:
                     where = ["--scheduler", cluster.address]
-                    samples["resident_first"][workers].append(_montecarlo(seeds, where))
-                    samples["resident"][workers].append(min((_montecarlo(seeds, where) for _ in range(2)),
+                    samples["resident_first"][workers].append(batch(HERE, workers, seeds, where))
+                    samples["resident"][workers].append(min((batch(HERE, workers, seeds, where) for _ in range(2)),
                                                             key=lambda sample: sample["total_s"]))
                 finally:
                     cluster.close()
