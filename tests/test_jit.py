@@ -78,7 +78,9 @@ def test_no_kernel_returns_an_array(tmp_path):
     """An NRT caller releases a reference to an array a kernel returns, which the kernel never took (memory
     corruption): every kernel's compiled return type is array-free, and every kernel was compiled here (kernels
     with ``inline="always"`` have no call boundary and are not compiled on their own)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    # NUMBA_OPT=0: the return types come from Numba's typing, which LLVM's optimisation level does not touch;
+    # the probe's code, unoptimised, is cached in tmp_path only (a fifth less time, measured)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), NUMBA_OPT="0")
     completed = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, env=env, timeout=600)
     assert completed.returncode == 0, completed.stderr[-3000:]
     report = json.loads(completed.stdout.strip().splitlines()[-1])
