@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import RESULTS, commit, machine  # noqa: E402
+from _common import commit, machine, record  # noqa: E402
 
 HERE = Path(__file__).resolve().parents[1] / "src"
 RUN = ["run", "paper", "--set", "duration_s=1.5", "--set", 'integration.method="semi-implicit-euler"']
@@ -222,9 +222,7 @@ def main() -> None:
               "repeat": args.repeat, "seeds": args.seeds, "long_seeds": args.long_seeds,
               **measure(sources, args.repeat, args.seeds, log, args.long_seeds)}
     report["load_average_end"] = os.getloadavg()[0]
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "overhead.json"
-    path.write_text(json.dumps(report, indent=2) + "\n")
+    path = record("overhead.json", json.dumps(report, indent=2))
     print(f"wrote {path}")
 
 

@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import RESULTS, commit, machine  # noqa: E402
+from _common import commit, machine, record  # noqa: E402
 from bench_cpu_scaling import _processes  # noqa: E402
 from bench_overhead import HERE, _env, batch  # noqa: E402
 
@@ -134,9 +134,7 @@ def main() -> None:
     report = {"machine": machine(), "commit": commit(), "load_average_start": os.getloadavg()[0],
               "repeat": args.repeat, "seeds": args.seeds, **measure(args.repeat, args.seeds, log),
               "load_average_end": os.getloadavg()[0]}
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "resident_cluster.json"
-    path.write_text(json.dumps(report, indent=2) + "\n")
+    path = record("resident_cluster.json", json.dumps(report, indent=2))
     print(f"wrote {path}")
 
 
